@@ -1,0 +1,61 @@
+# ostnav: thin wrapper over CMake. Every target works on a fresh Debian bookworm machine as root.
+#   make deps      install the Debian packages ostnav needs (skipped when already present)
+#   make build     configure and build (Release) into build/, programs into build/bin/
+#   make test      deps + build + every test through ctest
+#   make demo      deps + build + run the main job on the virtual operating room
+#   make bench     deps + build + run the benchmarks, JSON results into build/bench-results/
+#   make format / make format-check   clang-format the sources / check they are formatted
+
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+JOBS ?= 2
+CMAKE_FLAGS ?=
+
+# Exactly the packages the build, the tests, the demo and the benchmarks use.
+PACKAGES := \
+  build-essential cmake ninja-build pkg-config clang-format \
+  libeigen3-dev libopencv-dev libopencv-contrib-dev libapriltag-dev libvtk9-dev \
+  libglfw3-dev libgl-dev libgl1-mesa-dri libceres-dev libusb-1.0-0-dev \
+  nlohmann-json3-dev libspdlog-dev zlib1g-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev libopenigtlink-dev \
+  xvfb xauth
+
+SOURCES := $(shell git ls-files '*.h' '*.cc' 2>/dev/null)
+
+.PHONY: deps build test demo bench format format-check clean
+
+deps:
+	@missing=$$(for p in $(PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed$$' || echo $$p; \
+	  done); \
+	if [ -z "$$missing" ]; then echo "deps: all $(words $(PACKAGES)) packages present"; \
+	else echo "deps: installing $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD_DIR)/build.ninja:
+	cmake -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_FLAGS)
+
+build: $(BUILD_DIR)/build.ninja
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+test: deps
+	$(MAKE) build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+demo: deps
+	$(MAKE) build
+	./tools/demo.sh $(BUILD_DIR)
+
+bench: deps
+	$(MAKE) build
+	./bench/run.sh $(BUILD_DIR)
+
+format:
+	clang-format -i $(SOURCES)
+
+format-check:
+	clang-format --dry-run --Werror $(SOURCES)
+
+clean:
+	rm -rf $(BUILD_DIR)

@@ -1,0 +1,7 @@
+# calibration: pivot, axis (spin), HMD compensation B2, and (later) camera, hand-eye, SPAAM.
+# Needs core and registration; Ceres for refinement.
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(ostnav_calibration ${sources})
+target_link_libraries(ostnav_calibration
+  PUBLIC ostnav_core ostnav_registration
+  PRIVATE Ceres::ceres)

@@ -1,0 +1,13 @@
+# core: geometry, frame names, time, pose status, transform repository, configs, sequence files,
+# logging. The bottom layer: it depends on no other ostnav library.
+add_library(ostnav_core
+  rigid_transform.cc
+  pose_status.cc
+  clock.cc
+  logging.cc
+  atomic_file.cc
+)
+target_include_directories(ostnav_core PUBLIC ${OSTNAV_ROOT})
+target_link_libraries(ostnav_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE spdlog::spdlog ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads)

@@ -1,0 +1,1 @@
+# Command-line programs. Thin: argument parsing and printing over the layer libraries.
