@@ -5,3 +5,19 @@ function(ostnav_bench name)
   target_link_libraries(${name}_bench PRIVATE ${ARGN} benchmark::benchmark Threads::Threads)
   target_compile_definitions(${name}_bench PRIVATE OSTNAV_SHARED_DIR="${OSTNAV_SHARED_DIR}")
 endfunction()
+
+# Each benchmark is registered here with the libraries it needs; one not written yet is skipped.
+foreach(entry
+    "transform_repository|ostnav_core"
+    "sequence_file|ostnav_core"
+    "pivot|ostnav_calibration"
+    "paired_point|ostnav_registration"
+    "icp|ostnav_registration"
+    "ndi_parse|ostnav_ndi")
+  string(REPLACE "|" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 library)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}_bench.cc AND TARGET ${library})
+    ostnav_bench(${name} ${library})
+  endif()
+endforeach()

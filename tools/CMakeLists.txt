@@ -1,1 +1,17 @@
 # Command-line programs. Thin: argument parsing and printing over the layer libraries.
+# Each is built once its source exists and the libraries it needs are there.
+function(ostnav_program name source)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    foreach(library IN LISTS ARGN)
+      if(NOT TARGET ${library})
+        return()
+      endif()
+    endforeach()
+    add_executable(${name} ${source})
+    target_link_libraries(${name} PRIVATE ${ARGN})
+  endif()
+endfunction()
+
+ostnav_program(ostnav-seq seq_main.cc ostnav_core)
+ostnav_program(ostnav-config config_main.cc ostnav_core)
+ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_registration ostnav_core)
