@@ -47,7 +47,7 @@ set(OSTNAV_ROOT ${PROJECT_SOURCE_DIR})
 set(OSTNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "shared/ (reference data)")
 
 # Layers, bottom first. A layer folder without sources yet (work in progress) is skipped.
-set(OSTNAV_LAYERS core registration calibration ndi)
+set(OSTNAV_LAYERS core registration calibration ndi igtl)
 foreach(layer IN LISTS OSTNAV_LAYERS)
   file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
   if(layer_sources)

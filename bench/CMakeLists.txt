@@ -13,7 +13,8 @@ foreach(entry
     "pivot|ostnav_calibration"
     "paired_point|ostnav_registration"
     "icp|ostnav_registration"
-    "ndi_parse|ostnav_ndi")
+    "ndi_parse|ostnav_ndi"
+    "igtl_codec|ostnav_igtl")
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 library)
