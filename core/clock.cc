@@ -8,9 +8,8 @@ namespace {
 
 struct Origin {
   std::chrono::steady_clock::time_point steady = std::chrono::steady_clock::now();
-  double unix_s = std::chrono::duration<double>(
-                      std::chrono::system_clock::now().time_since_epoch())
-                      .count();
+  double unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 };
 
 const Origin& ProcessOrigin() {
@@ -21,8 +20,7 @@ const Origin& ProcessOrigin() {
 }  // namespace
 
 double NowSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                       ProcessOrigin().steady)
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - ProcessOrigin().steady)
       .count();
 }
 
@@ -30,7 +28,9 @@ double UnixSecondsFromProcessSeconds(double process_s) {
   return ProcessOrigin().unix_s + process_s;
 }
 
-double ProcessSecondsFromUnixSeconds(double unix_s) { return unix_s - ProcessOrigin().unix_s; }
+double ProcessSecondsFromUnixSeconds(double unix_s) {
+  return unix_s - ProcessOrigin().unix_s;
+}
 
 std::uint64_t ToIgtlTimestamp(double seconds) {
   if (!(seconds > 0)) return 0;

@@ -52,8 +52,12 @@ spdlog::level::level_enum ToSpdlog(LogLevel level) {
 
 }  // namespace
 
-void SetLogLevel(LogLevel level) { State().level = static_cast<int>(level); }
-LogLevel GetLogLevel() { return static_cast<LogLevel>(State().level.load()); }
+void SetLogLevel(LogLevel level) {
+  State().level = static_cast<int>(level);
+}
+LogLevel GetLogLevel() {
+  return static_cast<LogLevel>(State().level.load());
+}
 bool LogEnabled(LogLevel level) {
   LogState& state = State();
   return static_cast<int>(level) >= state.level.load() || state.observer_count.load() > 0;

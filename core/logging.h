@@ -40,13 +40,13 @@ class ScopedLogObserver {
 
 }  // namespace ostnav
 
-#define OSTNAV_LOG_AT(level, expr)                   \
-  do {                                               \
-    if (::ostnav::LogEnabled(level)) {               \
-      std::ostringstream ostnav_log_stream_;         \
-      ostnav_log_stream_ << expr;                    \
+#define OSTNAV_LOG_AT(level, expr)                    \
+  do {                                                \
+    if (::ostnav::LogEnabled(level)) {                \
+      std::ostringstream ostnav_log_stream_;          \
+      ostnav_log_stream_ << expr;                     \
       ::ostnav::Log(level, ostnav_log_stream_.str()); \
-    }                                                \
+    }                                                 \
   } while (false)
 #define OSTNAV_LOG_DEBUG(expr) OSTNAV_LOG_AT(::ostnav::LogLevel::kDebug, expr)
 #define OSTNAV_LOG_INFO(expr) OSTNAV_LOG_AT(::ostnav::LogLevel::kInfo, expr)

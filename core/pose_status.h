@@ -9,11 +9,11 @@
 namespace ostnav {
 
 enum class PoseStatus {
-  kOk,                     // measured and inside the measurement volume
-  kMissing,                // not seen (line of sight, not reported, or stale)
-  kOutOfVolume,            // seen, but outside the characterised measurement volume
-  kPartiallyOutOfVolume,   // some markers outside the volume: accuracy reduced
-  kInvalid,                // no usable pose (disabled handle, bad data, unknown)
+  kOk,                    // measured and inside the measurement volume
+  kMissing,               // not seen (line of sight, not reported, or stale)
+  kOutOfVolume,           // seen, but outside the characterised measurement volume
+  kPartiallyOutOfVolume,  // some markers outside the volume: accuracy reduced
+  kInvalid,               // no usable pose (disabled handle, bad data, unknown)
 };
 
 // "OK", "MISSING", "OUT_OF_VOLUME", "PARTIALLY_OUT_OF_VOLUME", "INVALID".

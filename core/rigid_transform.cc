@@ -91,7 +91,9 @@ Rigid3 FromRowMajor(const RowMajor16& values, double tolerance) {
   return FromMatrix(MatrixFromRowMajor(values), tolerance);
 }
 
-RowMajor16 ToRowMajor(const Rigid3& transform) { return RowMajorFromMatrix(transform.matrix()); }
+RowMajor16 ToRowMajor(const Rigid3& transform) {
+  return RowMajorFromMatrix(transform.matrix());
+}
 
 std::string FormatShortest(double value) {
   if (value == 0.0) return "0";  // also turns -0 into 0

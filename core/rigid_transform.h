@@ -75,7 +75,11 @@ double RotationAngleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
 // Formats a number in its shortest round-trip form ("60.6", "0.9999778358309198", "1e-07").
 std::string FormatShortest(double value);
 
-inline double DegreesFromRadians(double rad) { return rad * 180.0 / 3.14159265358979323846; }
-inline double RadiansFromDegrees(double deg) { return deg * 3.14159265358979323846 / 180.0; }
+inline double DegreesFromRadians(double rad) {
+  return rad * 180.0 / 3.14159265358979323846;
+}
+inline double RadiansFromDegrees(double deg) {
+  return deg * 3.14159265358979323846 / 180.0;
+}
 
 }  // namespace ostnav

@@ -105,7 +105,8 @@ TEST(Matrix, SixDigitRotationsFromPlusFilesAreAccepted) {
 }
 
 TEST(Matrix, TextRoundTripsExactly) {
-  const Rigid3 t = FromRotationVector(Eigen::Vector3d(0.1, -0.7, 0.3), Eigen::Vector3d(60.6, -1e-7, 3));
+  const Rigid3 t =
+      FromRotationVector(Eigen::Vector3d(0.1, -0.7, 0.3), Eigen::Vector3d(60.6, -1e-7, 3));
   const std::string text = FormatRowMajor(t.matrix());
   EXPECT_EQ(ParseRowMajor(text), t.matrix());
   EXPECT_EQ(FormatShortest(60.6), "60.6");
@@ -145,8 +146,8 @@ TEST(Composition, ReadsRightToLeft) {
       reference_to_tracker.inverse() * stylus_to_tracker * tip_to_stylus;
   // Tip at (0,0,-160) in stylus; rotated 90 deg about y: (-160, 0, 0); plus (100,0,-1000) in
   // tracker: (-60, 0, -1000); in reference: (-60, -50, 0).
-  EXPECT_TRUE((tip_to_reference * Eigen::Vector3d::Zero()).isApprox(Eigen::Vector3d(-60, -50, 0),
-                                                                    1e-12));
+  EXPECT_TRUE(
+      (tip_to_reference * Eigen::Vector3d::Zero()).isApprox(Eigen::Vector3d(-60, -50, 0), 1e-12));
 }
 
 }  // namespace
