@@ -6,6 +6,8 @@ add_library(ostnav_core
   clock.cc
   logging.cc
   atomic_file.cc
+  byte_stream.cc
+  tcp.cc
 )
 target_include_directories(ostnav_core PUBLIC ${OSTNAV_ROOT})
 target_link_libraries(ostnav_core
