@@ -47,9 +47,9 @@ set(OSTNAV_ROOT ${PROJECT_SOURCE_DIR})
 set(OSTNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "shared/ (reference data)")
 
 # Layers, bottom first. A layer folder without sources yet (work in progress) is skipped.
-set(OSTNAV_LAYERS core registration calibration ndi igtl)
+set(OSTNAV_LAYERS core registration calibration ndi igtl server sim)
 foreach(layer IN LISTS OSTNAV_LAYERS)
-  file(GLOB layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
+  file(GLOB_RECURSE layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
   if(layer_sources)
     add_subdirectory(${layer})
   endif()

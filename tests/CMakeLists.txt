@@ -30,3 +30,11 @@ endif()
 if(TARGET ostnav_igtl)
   ostnav_layer_tests(igtl ostnav_igtl)
 endif()
+if(TARGET ostnav_server)
+  # Driver tests talk to the simulator over real ptys and sockets, so they link it (tests may;
+  # the libraries never do).
+  ostnav_layer_tests(server ostnav_server ostnav_sim)
+endif()
+if(TARGET ostnav_sim)
+  ostnav_layer_tests(sim ostnav_sim)
+endif()
