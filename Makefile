@@ -5,6 +5,7 @@
 #   make demo      deps + build + run the main job on the virtual operating room
 #   make bench     deps + build + run the benchmarks, JSON results into build/bench-results/
 #   make format / make format-check   clang-format the sources / check they are formatted
+#   make fuzz      libFuzzer (clang) on the NDI reply decoders for 60 s
 
 BUILD_DIR ?= build
 BUILD_TYPE ?= Release
@@ -22,7 +23,7 @@ PACKAGES := \
 
 SOURCES := $(shell git ls-files '*.h' '*.cc' 2>/dev/null)
 
-.PHONY: deps build test demo bench format format-check clean
+.PHONY: deps build test demo bench format format-check clean fuzz
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do \
@@ -56,6 +57,20 @@ format:
 
 format-check:
 	clang-format --dry-run --Werror $(SOURCES)
+
+# libFuzzer on the NDI decoders (clang, with address and undefined-behaviour sanitizers) for
+# FUZZ_SECONDS, in its own build directory; new inputs go to a scratch corpus, never the seeds.
+FUZZ_BUILD_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@command -v clang++-14 >/dev/null || { echo "fuzz: needs clang++-14 (apt-get install clang-14)"; exit 1; }
+	cmake -S . -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 -DOSTNAV_FUZZ=ON \
+	  -DOSTNAV_SANITIZE=address,undefined -DCMAKE_CXX_FLAGS='-fsanitize=fuzzer-no-link -fno-sanitize-recover=undefined'
+	cmake --build $(FUZZ_BUILD_DIR) --target ndi_reply_fuzz -j $(JOBS)
+	mkdir -p $(FUZZ_BUILD_DIR)/corpus
+	$(FUZZ_BUILD_DIR)/bin/ndi_reply_fuzz -max_total_time=$(FUZZ_SECONDS) \
+	  -dict=tests/fuzz/ndi_reply.dict $(FUZZ_BUILD_DIR)/corpus tests/fuzz/seeds
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -6,8 +6,15 @@ add_library(ostnav_core
   clock.cc
   logging.cc
   atomic_file.cc
+  config_reader.cc
+  device_set_config.cc
+  sequence_file.cc
+  transform_name.cc
+  pose_covariance.cc
+  transform_repository.cc
   byte_stream.cc
   tcp.cc
+  usb_id.cc
 )
 target_include_directories(ostnav_core PUBLIC ${OSTNAV_ROOT})
 target_link_libraries(ostnav_core

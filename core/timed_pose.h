@@ -13,7 +13,7 @@ namespace ostnav {
 
 // 6x6 covariance of a pose, in the tangent space ordered [rotation (rad); translation (mm)], as a
 // perturbation applied on the left (in the "To" frame): T_true = Exp(xi) * T_estimate.
-// See core/covariance.h for how it propagates through compositions.
+// See core/pose_covariance.h for how it propagates through compositions.
 using PoseCovariance = Eigen::Matrix<double, 6, 6>;
 
 struct TimedPose {

@@ -2,4 +2,4 @@
 # noise, later simulated cameras). Sits on core, ndi and registration; never on server.
 file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(ostnav_sim ${sources})
-target_link_libraries(ostnav_sim PUBLIC ostnav_core PRIVATE Threads::Threads)
+target_link_libraries(ostnav_sim PUBLIC ostnav_core ostnav_registration PRIVATE Threads::Threads)

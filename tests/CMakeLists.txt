@@ -29,6 +29,14 @@ if(TARGET ostnav_ndi)
 endif()
 if(TARGET ostnav_igtl)
   ostnav_layer_tests(igtl ostnav_igtl)
+  # Debian's libopenigtlink 1.11 (protocol v2) is the independent oracle of the codec's tests;
+  # it is linked here only, never into ostnav_igtl.
+  if(TARGET igtl_tests)
+    find_path(OPENIGTLINK_INCLUDE_DIR igtlMessageBase.h PATH_SUFFIXES openigtlink REQUIRED)
+    find_library(OPENIGTLINK_LIBRARY OpenIGTLink PATHS /usr/lib REQUIRED)
+    target_include_directories(igtl_tests SYSTEM PRIVATE ${OPENIGTLINK_INCLUDE_DIR})
+    target_link_libraries(igtl_tests PRIVATE ${OPENIGTLINK_LIBRARY})
+  endif()
 endif()
 if(TARGET ostnav_server)
   # Driver tests talk to the simulator over real ptys and sockets, so they link it (tests may;
@@ -37,4 +45,22 @@ if(TARGET ostnav_server)
 endif()
 if(TARGET ostnav_sim)
   ostnav_layer_tests(sim ostnav_sim)
+endif()
+
+# libFuzzer target for the ndi/ decoders, only in a clang build configured with OSTNAV_FUZZ=ON
+# (`make fuzz` does this in build-fuzz/ and runs it for 60 s). ctest runs it for a bounded number
+# of inputs there, labelled "fuzz".
+option(OSTNAV_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+if(OSTNAV_FUZZ AND TARGET ostnav_ndi AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_executable(ndi_reply_fuzz fuzz/ndi_reply_fuzz.cc)
+  target_compile_options(ndi_reply_fuzz PRIVATE -fsanitize=fuzzer,address,undefined
+    -fno-sanitize-recover=undefined)
+  target_link_options(ndi_reply_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(ndi_reply_fuzz PRIVATE ostnav_ndi)
+  # libFuzzer writes new inputs into the first corpus folder: a scratch one, never the seeds.
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/ndi_reply_corpus)
+  add_test(NAME ndi_reply_fuzz
+    COMMAND ndi_reply_fuzz -runs=200000 -dict=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/ndi_reply.dict
+      ${CMAKE_CURRENT_BINARY_DIR}/ndi_reply_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/seeds)
+  set_tests_properties(ndi_reply_fuzz PROPERTIES LABELS fuzz TIMEOUT 600)
 endif()

@@ -12,6 +12,6 @@ function(ostnav_program name source)
   endif()
 endfunction()
 
-ostnav_program(ostnav-seq seq_main.cc ostnav_core)
+ostnav_program(ostnav-seq seq_main.cc ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-config config_main.cc ostnav_core)
 ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_registration ostnav_core)

@@ -77,13 +77,15 @@ TEST(CommCodes, MatchTheCombinedApi) {
 }
 
 TEST(UsbDiscovery, ParsesIds) {
-  const UsbId id = ParseUsbId("0403:6001");
-  EXPECT_EQ(id.vendor, 0x0403);
-  EXPECT_EQ(id.product, 0x6001);
-  EXPECT_EQ(FormatUsbId(id), "0403:6001");
-  EXPECT_THROW(ParseUsbId("403:6001"), std::invalid_argument);
-  EXPECT_THROW(ParseUsbId("0403-6001"), std::invalid_argument);
-  EXPECT_THROW(ParseUsbId("04x3:6001"), std::invalid_argument);
+  const std::optional<UsbId> id = ParseUsbId("0403:6001");
+  ASSERT_TRUE(id.has_value());
+  EXPECT_EQ(id->vendor, 0x0403);
+  EXPECT_EQ(id->product, 0x6001);
+  EXPECT_EQ(ToString(*id), "0403:6001");
+  EXPECT_FALSE(ParseUsbId("403:6001"));
+  EXPECT_FALSE(ParseUsbId("0403-6001"));
+  EXPECT_FALSE(ParseUsbId("04x3:6001"));
+  EXPECT_FALSE(ParseUsbId("+403:6001"));
 }
 
 TEST(UsbDiscovery, NothingFoundSaysWhatWasSearchedFor) {

@@ -4,9 +4,7 @@
 
 #include <libusb.h>
 
-#include <cstdio>
 #include <filesystem>
-#include <stdexcept>
 
 namespace ostnav::server {
 namespace fs = std::filesystem;
@@ -34,26 +32,6 @@ std::string TtyForPort(const std::string& port_path) {
 }
 
 }  // namespace
-
-UsbId ParseUsbId(const std::string& text) {
-  unsigned vendor = 0, product = 0;
-  char extra = 0;
-  if (text.size() != 9 || text[4] != ':' ||
-      std::sscanf(text.c_str(), "%4x:%4x%c", &vendor, &product, &extra) != 2) {
-    throw std::invalid_argument("'" + text + "' is not a USB id of the form vvvv:pppp (hex)");
-  }
-  return {static_cast<std::uint16_t>(vendor), static_cast<std::uint16_t>(product)};
-}
-
-std::string FormatUsbId(const UsbId& id) {
-  char text[16];
-  std::snprintf(text, sizeof(text), "%04x:%04x", id.vendor, id.product);
-  return text;
-}
-
-std::vector<UsbId> DefaultTrackerUsbIds() {
-  return {{0x0403, 0x6001}, {0x0403, 0x6015}};
-}
 
 std::vector<UsbSerialDevice> FindUsbSerialDevices(const std::vector<UsbId>& ids,
                                                   std::string* problem) {
@@ -90,7 +68,7 @@ std::vector<UsbSerialDevice> FindUsbSerialDevices(const std::vector<UsbId>& ids,
       }
       device.tty = TtyForPort(device.port_path);
       device.description =
-          FormatUsbId(id) + " on bus " + std::to_string(device.bus) + " port " + device.port_path +
+          ToString(id) + " on bus " + std::to_string(device.bus) + " port " + device.port_path +
           (device.tty.empty() ? " (no tty: is a serial driver loaded?)" : " -> " + device.tty);
       found.push_back(device);
     }
@@ -106,7 +84,7 @@ std::string ResolveAutoSerialPort(const std::vector<UsbId>& ids) {
   std::string wanted;
   for (const UsbId& id : ids) {
     if (!wanted.empty()) wanted += ", ";
-    wanted += FormatUsbId(id);
+    wanted += ToString(id);
   }
   for (const UsbSerialDevice& device : devices) {
     if (!device.tty.empty()) return device.tty;

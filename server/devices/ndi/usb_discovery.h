@@ -1,26 +1,16 @@
 #pragma once
 // Finding a USB-serial tracker: lists the USB devices whose vendor:product id is one of the
-// configured ones (libusb), and the tty each exposes (from sysfs), so `port: "auto"` in a
-// device-set config works the first time a tracker is plugged in.
+// configured ones (NdiSerialConfig::usb_ids, FTDI's FT232R by default) with libusb, and the tty
+// each exposes (from sysfs), so `port: "auto"` in a device-set config works the first time a
+// tracker is plugged in.
+
+#include "core/usb_id.h"
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace ostnav::server {
-
-struct UsbId {
-  std::uint16_t vendor = 0;
-  std::uint16_t product = 0;
-};
-
-// Parses "0403:6001" (hex). Throws std::invalid_argument with the reason.
-UsbId ParseUsbId(const std::string& text);
-std::string FormatUsbId(const UsbId& id);
-
-// USB-serial adapters trackers are commonly connected through. These are FTDI's FT232R and FT-X
-// ids (NDI's host USB converters use FTDI chips); other adapters are added in the config.
-std::vector<UsbId> DefaultTrackerUsbIds();
 
 struct UsbSerialDevice {
   UsbId id;
