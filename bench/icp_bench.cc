@@ -1,0 +1,141 @@
+// ICP of 1,000 collected points (0.25 mm noise per axis, 5 % outliers) onto the synthetic head of
+// about 200k triangles, starting 10 deg / 10 mm off (about the surface centroid), one thread.
+// The closest-point tree is built once outside the timed loop; its build time is BM_BuildTree.
+// Counters: the achieved rotation error (deg) and translation error at the surface centroid (mm),
+// and the iterations, averaged over the 10 cases cycled through. For reference, the Cramer-Rao
+// bound of this surface for 950 inliers with 0.25 mm noise is 0.055 deg RMS rotation and
+// 0.033 mm RMS at the surface centroid (sigma^2 (J^T J)^-1 of the point-to-plane Jacobian).
+#include "registration/closest_point.h"
+#include "registration/icp.h"
+#include "registration/test_surfaces.h"
+
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+namespace ostnav::registration {
+namespace {
+
+struct Setup {
+  TriangleMesh mesh = MakeHeadSurface(200000);
+  ClosestPointTree tree{mesh};
+  Eigen::Vector3d centroid = SurfaceCentroid(mesh);
+  Rigid3 truth =
+      FromRotationVector(Eigen::Vector3d(0.3, -0.5, 0.2), Eigen::Vector3d(40, -25, 15)).inverse();
+};
+
+const Setup& GetSetup() {
+  static const Setup setup;
+  return setup;
+}
+
+struct Case {
+  std::vector<Eigen::Vector3d> points;  // points frame
+  Rigid3 initial;
+};
+
+std::vector<Case> MakeCases(int n, double angle_deg, double distance_mm) {
+  const Setup& s = GetSetup();
+  std::vector<Case> cases;
+  for (int k = 0; k < n; ++k) {
+    Case c;
+    for (const Eigen::Vector3d& p : SampleFacePoints(s.mesh, 1000, 0.25, 0.05, 100 + k).points) {
+      c.points.push_back(s.truth.inverse() * p);
+    }
+    std::mt19937 rng(200 + k);
+    c.initial = RandomMotion(RadiansFromDegrees(angle_deg), distance_mm, s.centroid, rng) * s.truth;
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+void BM_BuildTree(benchmark::State& state) {
+  const Setup& s = GetSetup();
+  for (auto _ : state) {
+    ClosestPointTree tree(s.mesh);
+    benchmark::DoNotOptimize(&tree);
+  }
+  state.counters["triangles"] = static_cast<double>(s.mesh.triangles.size());
+}
+BENCHMARK(BM_BuildTree)->Unit(benchmark::kMillisecond);
+
+void RunIcp(benchmark::State& state, const IcpOptions& options, double angle_deg,
+            double distance_mm) {
+  const Setup& s = GetSetup();
+  const std::vector<Case> cases = MakeCases(10, angle_deg, distance_mm);
+  double rotation_deg = 0, centroid_mm = 0, iterations = 0, converged = 0, runs = 0;
+  size_t k = 0;
+  for (auto _ : state) {
+    const Case& c = cases[k++ % cases.size()];
+    const IcpResult result = RegisterPointsToSurface(c.points, s.tree, c.initial, options);
+    benchmark::DoNotOptimize(result.points_to_surface.matrix().data());
+    state.PauseTiming();
+    rotation_deg += DegreesFromRadians(
+        RotationAngleBetween(result.points_to_surface.linear(), s.truth.linear()));
+    centroid_mm +=
+        (result.points_to_surface * (s.truth.inverse() * s.centroid) - s.centroid).norm();
+    iterations += result.iterations;
+    converged += result.converged;
+    runs += 1;
+    state.ResumeTiming();
+  }
+  state.counters["rotation_error_deg"] = rotation_deg / runs;
+  state.counters["translation_error_mm"] = centroid_mm / runs;
+  state.counters["iterations"] = iterations / runs;
+  state.counters["converged_fraction"] = converged / runs;
+}
+
+// The argument is IcpOptions::coarse_max_points (0: the coarse phase uses all 1,000 points).
+void BM_IcpPointToPlaneTukey(benchmark::State& state) {
+  IcpOptions options;
+  options.coarse_max_points = static_cast<int>(state.range(0));
+  RunIcp(state, options, 10, 10);
+}
+BENCHMARK(BM_IcpPointToPlaneTukey)->Arg(300)->Arg(150)->Arg(0)->Unit(benchmark::kMillisecond);
+
+void BM_IcpPointToPlaneTukey20(benchmark::State& state) {
+  RunIcp(state, IcpOptions{}, 20, 20);
+}
+BENCHMARK(BM_IcpPointToPlaneTukey20)->Unit(benchmark::kMillisecond);
+
+void BM_IcpTrimmedOnly(benchmark::State& state) {
+  IcpOptions options;
+  options.kernel = RobustKernel::kNone;
+  RunIcp(state, options, 10, 10);
+}
+BENCHMARK(BM_IcpTrimmedOnly)->Unit(benchmark::kMillisecond);
+
+void BM_IcpPointToPoint(benchmark::State& state) {
+  IcpOptions options;
+  options.metric = IcpMetric::kPointToPoint;  // as in the test: it converges only linearly
+  options.max_iterations = 1000;
+  options.rotation_tolerance_rad = 1e-4;
+  options.translation_tolerance_mm = 1e-2;
+  RunIcp(state, options, 10, 10);
+}
+BENCHMARK(BM_IcpPointToPoint)->Unit(benchmark::kMillisecond);
+
+// One closest-point query near the skin, cold (no hint) and with the previous answer as hint.
+void BM_ClosestPointQuery(benchmark::State& state) {
+  const Setup& s = GetSetup();
+  std::mt19937 rng(5);
+  std::vector<Eigen::Vector3d> queries = SampleSurface(s.mesh, 4096, rng);
+  std::normal_distribution<double> off(0, 1);
+  for (Eigen::Vector3d& q : queries) q += Eigen::Vector3d(off(rng), off(rng), off(rng));
+  std::vector<int> hints(queries.size(), -1);
+  const bool hinted = state.range(0) != 0;
+  if (hinted) {
+    for (size_t i = 0; i < queries.size(); ++i) hints[i] = s.tree.Closest(queries[i]).triangle;
+  }
+  size_t i = 0;
+  for (auto _ : state) {
+    const size_t k = i++ % queries.size();
+    benchmark::DoNotOptimize(s.tree.Closest(queries[k], hints[k]));
+  }
+}
+BENCHMARK(BM_ClosestPointQuery)->Arg(0)->Arg(1)->Unit(benchmark::kNanosecond);
+
+}  // namespace
+}  // namespace ostnav::registration
+
+BENCHMARK_MAIN();

@@ -1,0 +1,279 @@
+#include "registration/closest_point.h"
+
+#include "core/refused_input.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace ostnav::registration {
+namespace {
+
+constexpr int kLeafSize = 4;
+// Deep enough for any tree built by median splits over 2^31 triangles (depth <= 32), twice.
+constexpr int kStackSize = 64;
+
+PointOnTriangle ClosestPointOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                      const Eigen::Vector3d& b, TriangleRegion edge,
+                                      TriangleRegion at_a, TriangleRegion at_b) {
+  const Eigen::Vector3d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  const double t = length2 > 0 ? (p - a).dot(ab) / length2 : 0.0;
+  if (t <= 0) return {a, at_a};
+  if (t >= 1) return {b, at_b};
+  return {a + t * ab, edge};
+}
+
+// A triangle whose corners are collinear or coincide: the closest of its three edges.
+PointOnTriangle ClosestPointOnDegenerateTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                                 const Eigen::Vector3d& b,
+                                                 const Eigen::Vector3d& c) {
+  using R = TriangleRegion;
+  const PointOnTriangle candidates[3] = {
+      ClosestPointOnSegment(p, a, b, R::kEdgeAB, R::kVertexA, R::kVertexB),
+      ClosestPointOnSegment(p, b, c, R::kEdgeBC, R::kVertexB, R::kVertexC),
+      ClosestPointOnSegment(p, c, a, R::kEdgeCA, R::kVertexC, R::kVertexA)};
+  const PointOnTriangle* best = &candidates[0];
+  for (const PointOnTriangle& candidate : candidates) {
+    if ((candidate.point - p).squaredNorm() < (best->point - p).squaredNorm()) best = &candidate;
+  }
+  return *best;
+}
+
+// Ericson's method: find the Voronoi region of the triangle that contains p from the signs of a
+// few dot products, then project onto that vertex, edge or the face. Needs a non-zero area.
+PointOnTriangle ClosestPointOnProperTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                             const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  using R = TriangleRegion;
+  const Eigen::Vector3d ab = b - a;
+  const Eigen::Vector3d ac = c - a;
+  const Eigen::Vector3d ap = p - a;
+  const double d1 = ab.dot(ap);
+  const double d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return {a, R::kVertexA};
+
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp);
+  const double d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return {b, R::kVertexB};
+
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return {a + (d1 / (d1 - d3)) * ab, R::kEdgeAB};
+
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp);
+  const double d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return {c, R::kVertexC};
+
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return {a + (d2 / (d2 - d6)) * ac, R::kEdgeCA};
+
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    return {b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b), R::kEdgeBC};
+  }
+  const double denominator = 1.0 / (va + vb + vc);
+  return {a + (vb * denominator) * ab + (vc * denominator) * ac, R::kFace};
+}
+
+// sin^2 of the smallest corner angle below this (about 1e-10 rad) is treated as zero area.
+bool IsDegenerate(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a;
+  const Eigen::Vector3d ac = c - a;
+  return ab.cross(ac).squaredNorm() <= 1e-20 * ab.squaredNorm() * ac.squaredNorm();
+}
+
+double SquaredDistanceToBox(const Eigen::Vector3d& p, const float lower[3], const float upper[3]) {
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double below = lower[k] - p[k];
+    const double above = p[k] - upper[k];
+    const double outside = std::max({below, above, 0.0});
+    d2 += outside * outside;
+  }
+  return d2;
+}
+
+}  // namespace
+
+PointOnTriangle ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  if (IsDegenerate(a, b, c)) return ClosestPointOnDegenerateTriangle(p, a, b, c);
+  return ClosestPointOnProperTriangle(p, a, b, c);
+}
+
+ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
+  if (mesh.triangles.empty()) {
+    throw RefusedInput("closest-point tree: the mesh has no triangles");
+  }
+  if (const std::string problem = MeshProblem(mesh); !problem.empty()) {
+    throw RefusedInput("closest-point tree: invalid mesh: " + problem);
+  }
+  const int n = static_cast<int>(mesh.triangles.size());
+  std::vector<Triangle> unordered(static_cast<size_t>(n));
+  std::vector<Eigen::Vector3d> centroids(static_cast<size_t>(n));
+  normals_.resize(static_cast<size_t>(n));
+  for (int t = 0; t < n; ++t) {
+    const auto& [ia, ib, ic] = mesh.triangles[static_cast<size_t>(t)];
+    Triangle& triangle = unordered[static_cast<size_t>(t)];
+    triangle.a = mesh.vertices[static_cast<size_t>(ia)];
+    triangle.b = mesh.vertices[static_cast<size_t>(ib)];
+    triangle.c = mesh.vertices[static_cast<size_t>(ic)];
+    triangle.mesh_index = t;
+    triangle.degenerate = IsDegenerate(triangle.a, triangle.b, triangle.c);
+    centroids[static_cast<size_t>(t)] = (triangle.a + triangle.b + triangle.c) / 3.0;
+    triangle.normal =
+        triangle.degenerate
+            ? Eigen::Vector3d::Zero()
+            : Eigen::Vector3d(
+                  (triangle.b - triangle.a).cross(triangle.c - triangle.a).normalized());
+    normals_[static_cast<size_t>(t)] = triangle.normal;
+  }
+  std::vector<int> order(static_cast<size_t>(n));
+  for (int t = 0; t < n; ++t) order[static_cast<size_t>(t)] = t;
+  nodes_.reserve(static_cast<size_t>(2 * n / kLeafSize + 1));  // about n / 2 nodes
+  root_ = Build(order, centroids, 0, n, unordered);
+
+  triangles_.resize(static_cast<size_t>(n));
+  tree_position_.resize(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    triangles_[static_cast<size_t>(i)] =
+        unordered[static_cast<size_t>(order[static_cast<size_t>(i)])];
+    tree_position_[static_cast<size_t>(order[static_cast<size_t>(i)])] = i;
+  }
+}
+
+// Builds the subtree over order[begin, end), reordering `order` so that every leaf's triangles
+// are contiguous.
+ClosestPointTree::Child ClosestPointTree::Build(std::vector<int>& order,
+                                                std::vector<Eigen::Vector3d>& centroids, int begin,
+                                                int end, const std::vector<Triangle>& unordered) {
+  Eigen::Vector3d lower = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d upper = -lower;
+  Eigen::Vector3d centroid_lower = lower;
+  Eigen::Vector3d centroid_upper = upper;
+  for (int i = begin; i < end; ++i) {
+    const int t = order[static_cast<size_t>(i)];
+    const Triangle& triangle = unordered[static_cast<size_t>(t)];
+    for (const Eigen::Vector3d* corner : {&triangle.a, &triangle.b, &triangle.c}) {
+      lower = lower.cwiseMin(*corner);
+      upper = upper.cwiseMax(*corner);
+    }
+    centroid_lower = centroid_lower.cwiseMin(centroids[static_cast<size_t>(t)]);
+    centroid_upper = centroid_upper.cwiseMax(centroids[static_cast<size_t>(t)]);
+  }
+  Child child;
+  for (int k = 0; k < 3; ++k) {
+    child.lower[k] = static_cast<float>(lower[k]);
+    if (child.lower[k] > lower[k]) {
+      child.lower[k] = std::nextafter(child.lower[k], -std::numeric_limits<float>::infinity());
+    }
+    child.upper[k] = static_cast<float>(upper[k]);
+    if (child.upper[k] < upper[k]) {
+      child.upper[k] = std::nextafter(child.upper[k], std::numeric_limits<float>::infinity());
+    }
+  }
+
+  int axis = 0;
+  const double extent = (centroid_upper - centroid_lower).maxCoeff(&axis);
+  if (end - begin <= kLeafSize || extent <= 0) {
+    child.index = begin;
+    child.count = end - begin;
+    return child;
+  }
+  const int middle = begin + (end - begin) / 2;
+  std::nth_element(
+      order.begin() + begin, order.begin() + middle, order.begin() + end, [&](int x, int y) {
+        return centroids[static_cast<size_t>(x)][axis] < centroids[static_cast<size_t>(y)][axis];
+      });
+  const int index = static_cast<int>(nodes_.size());
+  nodes_.push_back({});
+  const Child left = Build(order, centroids, begin, middle, unordered);
+  const Child right = Build(order, centroids, middle, end, unordered);
+  nodes_[static_cast<size_t>(index)].children[0] = left;
+  nodes_[static_cast<size_t>(index)].children[1] = right;
+  child.index = index;
+  child.count = 0;
+  return child;
+}
+
+SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query) const {
+  return Closest(query, -1);
+}
+
+SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_triangle) const {
+  if (!query.allFinite()) throw RefusedInput("closest point: the query point is not finite");
+  double best_d2 = std::numeric_limits<double>::infinity();
+  int best = -1;  // tree order
+  Eigen::Vector3d best_point = Eigen::Vector3d::Zero();
+  auto test_triangle = [&](int i) {
+    const Triangle& t = triangles_[static_cast<size_t>(i)];
+    // The distance to the triangle's plane is a lower bound: most triangles of a leaf end here.
+    const double plane = t.normal.dot(query - t.a);
+    if (plane * plane >= best_d2) return;
+    const Eigen::Vector3d point = t.degenerate
+                                      ? ClosestPointOnDegenerateTriangle(query, t.a, t.b, t.c).point
+                                      : ClosestPointOnProperTriangle(query, t.a, t.b, t.c).point;
+    const double d2 = (point - query).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = i;
+      best_point = point;
+    }
+  };
+  if (hint_triangle >= 0 && hint_triangle < triangle_count()) {
+    test_triangle(tree_position_[static_cast<size_t>(hint_triangle)]);
+  }
+
+  // Depth-first, nearer child first; a subtree whose box is no nearer than the best triangle so
+  // far cannot hold a nearer point. Leaves are tested as soon as they are reached.
+  auto test_leaf = [&](const Child& leaf) {
+    for (int i = leaf.index; i < leaf.index + leaf.count; ++i) test_triangle(i);
+  };
+  struct Entry {
+    int node;
+    double d2;
+  };
+  Entry stack[kStackSize];
+  int size = 0;
+  if (root_.count > 0) {
+    test_leaf(root_);
+  } else {
+    stack[size++] = {root_.index, SquaredDistanceToBox(query, root_.lower, root_.upper)};
+  }
+  while (size > 0) {
+    const Entry entry = stack[--size];
+    if (entry.d2 >= best_d2) continue;
+    const Node& node = nodes_[static_cast<size_t>(entry.node)];
+    const double d2[2] = {
+        SquaredDistanceToBox(query, node.children[0].lower, node.children[0].upper),
+        SquaredDistanceToBox(query, node.children[1].lower, node.children[1].upper)};
+    const int near = d2[0] <= d2[1] ? 0 : 1;
+    const int far = 1 - near;
+    // Push the far inner child first so that the near one is popped first.
+    if (d2[far] < best_d2 && node.children[far].count == 0) {
+      stack[size++] = {node.children[far].index, d2[far]};
+    }
+    if (d2[near] < best_d2) {
+      if (node.children[near].count > 0) {
+        test_leaf(node.children[near]);
+      } else {
+        stack[size++] = {node.children[near].index, d2[near]};
+      }
+    }
+    if (d2[far] < best_d2 && node.children[far].count > 0) test_leaf(node.children[far]);
+  }
+
+  SurfacePoint result;
+  const Triangle& triangle = triangles_[static_cast<size_t>(best)];
+  result.point = best_point;
+  result.triangle = triangle.mesh_index;
+  result.normal = normals_[static_cast<size_t>(triangle.mesh_index)];
+  result.distance_mm = std::sqrt(best_d2);
+  return result;
+}
+
+}  // namespace ostnav::registration

@@ -1,0 +1,135 @@
+// Closest point on a triangle against closed forms, and the tree against brute force.
+#include "registration/closest_point.h"
+
+#include "core/refused_input.h"
+#include "registration/test_surfaces.h"
+
+#include <Eigen/Geometry>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace ostnav::registration {
+namespace {
+
+using R = TriangleRegion;
+
+// The right triangle (0,0,0), (4,0,0), (0,3,0) in the plane z = 0.
+const Eigen::Vector3d kA(0, 0, 0), kB(4, 0, 0), kC(0, 3, 0);
+
+void ExpectClosest(const Eigen::Vector3d& p, const Eigen::Vector3d& expected,
+                   TriangleRegion region) {
+  const PointOnTriangle result = ClosestPointOnTriangle(p, kA, kB, kC);
+  EXPECT_LT((result.point - expected).norm(), 1e-12) << result.point.transpose();
+  EXPECT_EQ(result.region, region);
+}
+
+TEST(ClosestPointOnTriangleTest, EveryRegionMatchesItsClosedForm) {
+  // Above the face: the orthogonal projection.
+  ExpectClosest({1, 1, 5}, {1, 1, 0}, R::kFace);
+  ExpectClosest({0.5, 2, -3}, {0.5, 2, 0}, R::kFace);
+  // Beyond a corner: the corner.
+  ExpectClosest({-1, -1, 2}, kA, R::kVertexA);
+  ExpectClosest({6, -1, 0}, kB, R::kVertexB);
+  ExpectClosest({-1, 5, 1}, kC, R::kVertexC);
+  // Beside an edge: the projection onto the edge.
+  ExpectClosest({2, -2, 1}, {2, 0, 0}, R::kEdgeAB);
+  ExpectClosest({-2, 1, 0}, {0, 1, 0}, R::kEdgeCA);
+  // Edge BC: b + t (c - b) with t = (p - b).(c - b) / |c - b|^2 = 9 / 25 for p = (4, 3, 2).
+  ExpectClosest({4, 3, 2}, {4 - 4 * 0.36, 3 * 0.36, 0}, R::kEdgeBC);
+  // On the triangle itself: the point.
+  ExpectClosest({1, 1, 0}, {1, 1, 0}, R::kFace);
+}
+
+TEST(ClosestPointOnTriangleTest, ZeroAreaTrianglesAreTheirSegments) {
+  // Collinear corners: the segment from (0,0,0) to (2,0,0).
+  const PointOnTriangle on_line =
+      ClosestPointOnTriangle({1, 1, 0}, {0, 0, 0}, {1, 0, 0}, {2, 0, 0});
+  EXPECT_LT((on_line.point - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);
+  const PointOnTriangle past_end =
+      ClosestPointOnTriangle({5, 1, 0}, {0, 0, 0}, {1, 0, 0}, {2, 0, 0});
+  EXPECT_LT((past_end.point - Eigen::Vector3d(2, 0, 0)).norm(), 1e-12);
+  // All corners at one place: that point.
+  const Eigen::Vector3d q(3, 4, 5);
+  EXPECT_LT((ClosestPointOnTriangle({0, 0, 0}, q, q, q).point - q).norm(), 1e-12);
+}
+
+// A head of about 20k triangles keeps the brute force (10,000 x 20,000 triangles) to seconds.
+class ClosestPointTreeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { mesh_ = new TriangleMesh(MakeHeadSurface(20000)); }
+  static void TearDownTestSuite() { delete mesh_; }
+  static TriangleMesh* mesh_;
+};
+TriangleMesh* ClosestPointTreeTest::mesh_ = nullptr;
+
+double BruteForceDistance(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [a, b, c] : mesh.triangles) {
+    const PointOnTriangle q = ClosestPointOnTriangle(p, mesh.vertices[static_cast<size_t>(a)],
+                                                     mesh.vertices[static_cast<size_t>(b)],
+                                                     mesh.vertices[static_cast<size_t>(c)]);
+    best = std::min(best, (q.point - p).norm());
+  }
+  return best;
+}
+
+TEST_F(ClosestPointTreeTest, AgreesWithBruteForceOn10000Queries) {
+  const TriangleMesh& mesh = *mesh_;
+  ASSERT_GT(mesh.triangles.size(), 15000u);
+  const ClosestPointTree tree(mesh);
+  EXPECT_EQ(tree.triangle_count(), static_cast<int>(mesh.triangles.size()));
+
+  // Half near the skin (where ICP asks: up to a few mm off), half anywhere in a box 30 mm larger
+  // than the head on every side (inside and outside).
+  std::mt19937 rng(42);
+  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 5000, rng);
+  std::normal_distribution<double> off(0, 3);
+  for (Eigen::Vector3d& q : queries) q += Eigen::Vector3d(off(rng), off(rng), off(rng));
+  std::uniform_real_distribution<double> x(-110, 110), y(-130, 150), z(-150, 150);
+  for (int i = 0; i < 5000; ++i) queries.emplace_back(x(rng), y(rng), z(rng));
+
+  std::uniform_int_distribution<int> any_triangle(0, tree.triangle_count() - 1);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const Eigen::Vector3d& p = queries[i];
+    const double expected = BruteForceDistance(mesh, p);
+    const SurfacePoint found = tree.Closest(p);
+    ASSERT_NEAR(found.distance_mm, expected, 1e-9) << "query " << i << " " << p.transpose();
+    // The reported point is on the reported triangle, at the reported distance.
+    const auto& [a, b, c] = mesh.triangles[static_cast<size_t>(found.triangle)];
+    const Eigen::Vector3d& va = mesh.vertices[static_cast<size_t>(a)];
+    const Eigen::Vector3d& vb = mesh.vertices[static_cast<size_t>(b)];
+    const Eigen::Vector3d& vc = mesh.vertices[static_cast<size_t>(c)];
+    ASSERT_LT((ClosestPointOnTriangle(p, va, vb, vc).point - found.point).norm(), 1e-12);
+    ASSERT_NEAR((found.point - p).norm(), found.distance_mm, 1e-12);
+    // The normal is the triangle's unit normal.
+    ASSERT_LT((found.normal - (vb - va).cross(vc - va).normalized()).norm(), 1e-12);
+    // A hint, good or random, changes the speed, not the answer.
+    ASSERT_NEAR(tree.Closest(p, found.triangle).distance_mm, expected, 1e-9);
+    ASSERT_NEAR(tree.Closest(p, any_triangle(rng)).distance_mm, expected, 1e-9);
+  }
+}
+
+TEST(ClosestPointTreeRefusalTest, RefusesEmptyOrInvalidMeshesAndNonFiniteQueries) {
+  EXPECT_THROW(ClosestPointTree(TriangleMesh{}), RefusedInput);
+  TriangleMesh bad = MakeFlatSquare(10, 2);
+  bad.triangles[3][1] = 99;
+  try {
+    ClosestPointTree tree(bad);
+    ADD_FAILURE() << "an out-of-range vertex index was accepted";
+  } catch (const RefusedInput& e) {
+    EXPECT_NE(std::string(e.what()).find("triangle 3"), std::string::npos) << e.what();
+  }
+  const ClosestPointTree tree(MakeFlatSquare(10, 2));
+  EXPECT_THROW(tree.Closest(Eigen::Vector3d(0, std::nan(""), 0)), RefusedInput);
+  // Flat square: the closest point straight below, with the +z normal (counter-clockwise winding).
+  const SurfacePoint above = tree.Closest(Eigen::Vector3d(1, 2, 7));
+  EXPECT_NEAR(above.distance_mm, 7, 1e-12);
+  EXPECT_LT((above.normal - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace ostnav::registration
