@@ -6,6 +6,7 @@
 #   make bench     deps + build + run the benchmarks, JSON results into build/bench-results/
 #   make format / make format-check   clang-format the sources / check they are formatted
 #   make fuzz      libFuzzer (clang) on the NDI reply decoders for 60 s
+#   make tsan      the core tests (transform repository concurrency) under ThreadSanitizer
 
 BUILD_DIR ?= build
 BUILD_TYPE ?= Release
@@ -23,7 +24,7 @@ PACKAGES := \
 
 SOURCES := $(shell git ls-files '*.h' '*.cc' 2>/dev/null)
 
-.PHONY: deps build test demo bench format format-check clean fuzz
+.PHONY: deps build test demo bench format format-check clean fuzz tsan
 
 deps:
 	@missing=$$(for p in $(PACKAGES); do \
@@ -62,8 +63,15 @@ format-check:
 # FUZZ_SECONDS, in its own build directory; new inputs go to a scratch corpus, never the seeds.
 FUZZ_BUILD_DIR ?= build-fuzz
 FUZZ_SECONDS ?= 60
+# Only the fuzzer needs clang and its runtime, so they are not in PACKAGES.
+FUZZ_PACKAGES := clang-14 libclang-rt-14-dev
 fuzz: deps
-	@command -v clang++-14 >/dev/null || { echo "fuzz: needs clang++-14 (apt-get install clang-14)"; exit 1; }
+	@missing=$$(for p in $(FUZZ_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed$$' || echo $$p; \
+	  done); \
+	if [ -n "$$missing" ]; then echo "fuzz: installing $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
 	cmake -S . -B $(FUZZ_BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 -DOSTNAV_FUZZ=ON \
 	  -DOSTNAV_SANITIZE=address,undefined -DCMAKE_CXX_FLAGS='-fsanitize=fuzzer-no-link -fno-sanitize-recover=undefined'
@@ -71,6 +79,12 @@ fuzz: deps
 	mkdir -p $(FUZZ_BUILD_DIR)/corpus
 	$(FUZZ_BUILD_DIR)/bin/ndi_reply_fuzz -max_total_time=$(FUZZ_SECONDS) \
 	  -dict=tests/fuzz/ndi_reply.dict $(FUZZ_BUILD_DIR)/corpus tests/fuzz/seeds
+
+# ThreadSanitizer: the transform repository is read by many threads while device threads write.
+tsan: deps
+	cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DOSTNAV_SANITIZE=thread
+	cmake --build build-tsan --target core_tests -j $(JOBS)
+	./build-tsan/bin/core_tests --gtest_filter='TransformRepository*'
 
 clean:
 	rm -rf $(BUILD_DIR)

@@ -1,9 +1,57 @@
 #!/usr/bin/env bash
-# make demo: runs the main job on the virtual operating room. It grows with each capability;
-# today it exercises what exists (see README.md).
+# make demo: runs what ostnav can do today on the virtual operating room, step by step, and says
+# where its outputs are. It grows with each capability; a step whose program is not built yet is
+# skipped with a note. DEMO_SECONDS bounds the live parts.
 set -euo pipefail
 build=${1:-build}
 bin="$build/bin"
-shared="$(cd "$(dirname "$0")/../.." && pwd)/shared"
-echo "ostnav demo: programs in $bin"
-ls "$bin"
+root="$(cd "$(dirname "$0")/.." && pwd)"
+shared="$root/../shared"
+out="$build/demo"
+mkdir -p "$out"
+seconds=${DEMO_SECONDS:-10}
+
+step() { printf '\n== %s\n' "$*"; }
+have() { [ -x "$bin/$1" ]; }
+
+step "1. The device set of the virtual operating room (configs/demo.json)"
+if have ostnav-config; then "$bin/ostnav-config" check "$root/configs/demo.json"; fi
+
+step "2. A real PLUS recording, read by ostnav (sequence files, statuses, rates)"
+if have ostnav-seq; then
+  "$bin/ostnav-seq" info "$shared/data/plus/TestImages/TransformInterpolationTest.igs.mha"
+fi
+
+step "3. Pivot and axis calibration of a simulated stylus (0.25 mm Vicra-like noise)"
+if have ostnav-sim-record && have ostnav-calibrate; then
+  "$bin/ostnav-sim-record" pivot --out "$out/pivot.igs.mha" --noise-mm 0.25 --frames 600 \
+    --seed 1 --truth "$out/pivot-truth.json"
+  "$bin/ostnav-calibrate" pivot --recording "$out/pivot.igs.mha" --tool StylusToTracker \
+    --reference ReferenceToTracker
+  echo "ground truth: $(cat "$out/pivot-truth.json")"
+  "$bin/ostnav-sim-record" spin --out "$out/spin.igs.mha" --noise-mm 0.25 --frames 300 --seed 2 \
+    --truth "$out/spin-truth.json"
+  "$bin/ostnav-calibrate" axis --recording "$out/spin.igs.mha" --tool StylusToTracker \
+    --reference ReferenceToTracker --pivot-recording "$out/pivot.igs.mha"
+  echo "ground truth: $(cat "$out/spin-truth.json")"
+  step "3b. The PLUS sweep recording is not a pivot: ostnav refuses a confident tip"
+  "$bin/ostnav-calibrate" pivot \
+    --recording "$shared/data/plus/TestImages/ReferenceToRASCalibration.igs.mha" \
+    --tool StylusToTracker --reference ReferenceToTracker || echo "(exit code $?: refused, as it should be)"
+else
+  echo "(ostnav-calibrate is not built yet)"
+fi
+
+step "4. The simulated Polaris speaking NDI's Combined API over TCP for ${seconds} s"
+if have ostnav-sim; then
+  "$bin/ostnav-sim" ndi --tcp 127.0.0.1:8765 --seconds "$seconds" --truth "$out/truth.igs.mha" &
+  sim_pid=$!
+  trap 'kill $sim_pid 2>/dev/null || true' EXIT INT TERM
+  wait $sim_pid || true
+  trap - EXIT INT TERM
+  echo "ground truth written to $out/truth.igs.mha"
+else
+  echo "(ostnav-sim is not built yet)"
+fi
+
+printf '\ndemo: outputs in %s\n' "$out"
