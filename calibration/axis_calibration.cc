@@ -1,5 +1,7 @@
 #include "calibration/axis_calibration.h"
 
+#include "calibration/usable_poses.h"
+
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
 
@@ -59,24 +61,11 @@ AxisResult CalibrateAxis(const std::vector<TimedPose>& stylus_to_reference,
         "AxisOptions: min_usable_poses must be >= 3, min_spin_deg >= 0, max_wobble_rms_deg > 0");
   }
   AxisResult result;
+  const UsablePoses usable = SelectUsablePoses(stylus_to_reference, "axis calibration");
+  result.skipped_count = usable.skipped_count;
+  result.pose_index = usable.input_index;
   std::vector<Eigen::Matrix3d> rotations;
-  for (std::size_t i = 0; i < stylus_to_reference.size(); ++i) {
-    const TimedPose& pose = stylus_to_reference[i];
-    if (!pose.ok()) {
-      ++result.skipped_count;
-      continue;
-    }
-    if (!pose.transform.matrix().allFinite()) {
-      throw RefusedInput("axis calibration: pose " + std::to_string(i) +
-                         " is marked OK but has a number that is not finite");
-    }
-    if (std::string problem = RotationProblem(pose.transform.linear()); !problem.empty()) {
-      throw RefusedInput("axis calibration: pose " + std::to_string(i) + " is marked OK but its " +
-                         problem);
-    }
-    rotations.push_back(pose.transform.linear());
-    result.pose_index.push_back(i);
-  }
+  for (const Rigid3& pose : usable.poses) rotations.push_back(pose.linear());
   result.usable_count = static_cast<int>(rotations.size());
   if (result.usable_count < options.min_usable_poses) {
     throw RefusedInput("axis calibration: " + std::to_string(result.usable_count) +

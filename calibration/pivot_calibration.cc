@@ -1,5 +1,7 @@
 #include "calibration/pivot_calibration.h"
 
+#include "calibration/usable_poses.h"
+
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
 
@@ -351,24 +353,10 @@ PivotResult CalibratePivot(const std::vector<TimedPose>& stylus_to_reference,
   result.method = options.method;
 
   // Usable poses: OK ones. An OK pose that is not a rigid transform is bad data, not noise.
-  std::vector<Rigid3> poses;
-  for (std::size_t i = 0; i < stylus_to_reference.size(); ++i) {
-    const TimedPose& pose = stylus_to_reference[i];
-    if (!pose.ok()) {
-      ++result.skipped_count;
-      continue;
-    }
-    if (!pose.transform.matrix().allFinite()) {
-      throw RefusedInput("pivot calibration: pose " + std::to_string(i) +
-                         " is marked OK but has a number that is not finite");
-    }
-    if (std::string problem = RotationProblem(pose.transform.linear()); !problem.empty()) {
-      throw RefusedInput("pivot calibration: pose " + std::to_string(i) + " is marked OK but its " +
-                         problem);
-    }
-    poses.push_back(pose.transform);
-    result.pose_index.push_back(i);
-  }
+  const UsablePoses usable = SelectUsablePoses(stylus_to_reference, "pivot calibration");
+  const std::vector<Rigid3>& poses = usable.poses;
+  result.skipped_count = usable.skipped_count;
+  result.pose_index = usable.input_index;
   result.usable_count = static_cast<int>(poses.size());
   if (result.usable_count < options.min_usable_poses) {
     throw RefusedInput("pivot calibration: " + std::to_string(result.usable_count) +
