@@ -2,4 +2,7 @@
 # noise, later simulated cameras). Sits on core, ndi and registration; never on server.
 file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(ostnav_sim ${sources})
-target_link_libraries(ostnav_sim PUBLIC ostnav_core ostnav_registration PRIVATE Threads::Threads)
+target_link_libraries(ostnav_sim PUBLIC ostnav_core ostnav_registration ostnav_ndi
+  PRIVATE Threads::Threads)
+# The scenario finds the real NDI .rom files in the shared folder beside the checkout.
+target_compile_definitions(ostnav_sim PRIVATE OSTNAV_SIM_SHARED_DIR="${OSTNAV_SHARED_DIR}")

@@ -14,4 +14,7 @@ endfunction()
 
 ostnav_program(ostnav-seq seq_main.cc ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-config config_main.cc ostnav_core)
-ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_registration ostnav_core)
+ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_registration ostnav_core
+  nlohmann_json::nlohmann_json)
+ostnav_program(ostnav-sim-record sim_record_main.cc ostnav_sim ostnav_core nlohmann_json::nlohmann_json)
+ostnav_program(ostnav-sim sim_main.cc ostnav_sim ostnav_ndi ostnav_core)

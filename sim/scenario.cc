@@ -1,0 +1,232 @@
+#include "sim/scenario.h"
+
+#include "core/config_reader.h"
+#include "core/sequence_file.h"
+#include "ndi/rom_file.h"
+#include "ndi/tool_geometry_json.h"
+
+#include <cstdlib>
+#include <set>
+
+#ifndef OSTNAV_SIM_SHARED_DIR
+#define OSTNAV_SIM_SHARED_DIR "../shared"
+#endif
+
+namespace ostnav::sim {
+
+bool SimulatedTool::HiddenAt(double t) const {
+  for (const TimeInterval& dropout : dropouts) {
+    if (dropout.Contains(t)) return true;
+  }
+  return false;
+}
+
+Rigid3 Scenario::ToolToTracker(std::size_t index, double t) const {
+  return tracker_to_room.inverse() * tools.at(index).motion->ToolToTracker(t);
+}
+
+std::filesystem::path NdiToolDefinitionsDir() {
+  const char* shared = std::getenv("OSTNAV_SHARED_DIR");
+  const std::filesystem::path base = shared && *shared ? shared : OSTNAV_SIM_SHARED_DIR;
+  return base / "data" / "plus" / "NdiToolDefinitions";
+}
+
+namespace {
+
+Eigen::Vector3d Vector3(const ConfigNode& node, std::string_view key) {
+  const std::vector<double> values = node.Required<std::vector<double>>(key);
+  if (values.size() != 3) node.FailAt(key, "expected 3 numbers [x, y, z]");
+  return {values[0], values[1], values[2]};
+}
+
+Rigid3 Pose(const ConfigNode& parent, std::string_view key) {
+  const ConfigNode node = parent.Required<ConfigNode>(key);
+  const Eigen::Vector3d translation = Vector3(node, "translation_mm");
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  if (node.Has("rotation_vector_deg")) rotation_deg = Vector3(node, "rotation_vector_deg");
+  node.RejectUnknownKeys();
+  return FromRotationVector(rotation_deg * (3.14159265358979323846 / 180.0), translation);
+}
+
+std::unique_ptr<Motion> RecordedMotion(const ConfigNode& node) {
+  const std::filesystem::path file = node.ResolvePath(node.Required<std::string>("file"));
+  const std::string transform = node.Required<std::string>("transform", NotEmpty());
+  Sequence sequence;
+  try {
+    sequence = ReadSequenceFile(file);
+  } catch (const std::exception& e) {
+    node.FailAt("file", e.what());
+  }
+  std::vector<double> times;
+  std::vector<Rigid3> poses;
+  for (std::size_t i = 0; i < sequence.frames.size(); ++i) {
+    const std::optional<Rigid3> pose = sequence.OkTransform(i, transform);
+    if (!pose) continue;
+    const double t = sequence.frames[i].timestamp_s;
+    if (!times.empty() && t <= times.back()) continue;  // keep times increasing
+    times.push_back(t);
+    poses.push_back(*pose);
+  }
+  if (poses.empty()) node.FailAt("transform", "no OK frame of " + transform + " in the file");
+  const double first = times.front();
+  for (double& t : times) t -= first;  // the recording starts with the scenario
+  return MakeRecorded(std::move(times), std::move(poses));
+}
+
+std::unique_ptr<Motion> ParseMotion(const ConfigNode& node) {
+  const std::string type = node.Required<std::string>(
+      "type", OneOf({"static", "pivot", "spin", "sweep", "touch_points", "head_like", "recorded"}));
+  std::unique_ptr<Motion> motion;
+  if (type == "static") {
+    motion = MakeStatic(Pose(node, "pose"));
+  } else if (type == "pivot") {
+    motion = MakePivot(Pose(node, "pose"), Vector3(node, "tip_mm"),
+                       node.Required<double>("cone_half_angle_deg", InRange(0.0, 80.0)),
+                       node.Required<double>("period_s", Positive()),
+                       node.Optional<double>("spin_deg", 0.0));
+  } else if (type == "spin") {
+    motion =
+        MakeSpin(Pose(node, "pose"), Vector3(node, "tip_mm"), Vector3(node, "shaft"),
+                 node.Required<double>("spin_deg"), node.Required<double>("period_s", Positive()));
+  } else if (type == "sweep") {
+    motion = MakeSweep(Pose(node, "from"), Pose(node, "to"),
+                       node.Required<double>("period_s", Positive()));
+  } else if (type == "touch_points") {
+    std::vector<Eigen::Vector3d> points;
+    for (const ConfigNode& point : node.Required<std::vector<ConfigNode>>("points_mm")) {
+      const std::vector<double> xyz = point.As<std::vector<double>>();
+      if (xyz.size() != 3) point.Fail("expected 3 numbers [x, y, z]");
+      points.emplace_back(xyz[0], xyz[1], xyz[2]);
+    }
+    if (points.empty()) node.FailAt("points_mm", "needs at least one point");
+    motion = MakeTouchPoints(points, Vector3(node, "tip_mm"), Pose(node, "pose").linear(),
+                             node.Required<double>("move_s", Positive()),
+                             node.Required<double>("dwell_s", InRange(0.0, 1e6)));
+  } else if (type == "head_like") {
+    motion = MakeHeadLike(Pose(node, "pose"), node.Required<double>("amplitude_mm"),
+                          node.Required<double>("amplitude_deg"),
+                          static_cast<unsigned>(node.Optional<int>("seed", 1, AtLeast(0))));
+  } else {
+    motion = RecordedMotion(node);
+  }
+  node.RejectUnknownKeys();
+  return motion;
+}
+
+// A .rom or geometry path: beside the scenario file, else among the shared NDI definitions.
+std::filesystem::path FindDefinition(const ConfigNode& node, std::string_view key) {
+  const std::string written = node.Required<std::string>(key, NotEmpty());
+  const std::filesystem::path beside = node.ResolvePath(written);
+  if (std::filesystem::exists(beside)) return beside;
+  const std::filesystem::path shared = NdiToolDefinitionsDir() / written;
+  if (std::filesystem::exists(shared)) return shared;
+  node.FailAt(key, "no such file beside the scenario (" + beside.string() +
+                       ") or in the NDI tool definitions (" + shared.string() + ")");
+}
+
+SimulatedTool ParseTool(const ConfigNode& node) {
+  SimulatedTool tool;
+  tool.name = node.Required<std::string>("name", NotEmpty());
+  const bool has_rom = node.Has("rom");
+  const bool has_geometry = node.Has("geometry");
+  if (has_rom == has_geometry) node.Fail("needs exactly one of \"rom\" and \"geometry\"");
+  const char* key = has_rom ? "rom" : "geometry";
+  const std::filesystem::path path = FindDefinition(node, key);
+  try {
+    tool.geometry = has_rom ? ndi::LoadRomFile(path).geometry : ndi::LoadToolGeometryJson(path);
+  } catch (const std::exception& e) {
+    node.FailAt(key, e.what());
+  }
+  tool.motion = ParseMotion(node.Required<ConfigNode>("motion"));
+  if (node.Has("dropouts")) {
+    for (const ConfigNode& interval : node.Required<std::vector<ConfigNode>>("dropouts")) {
+      const std::vector<double> se = interval.As<std::vector<double>>();
+      if (se.size() != 2 || !(se[0] < se[1]))
+        interval.Fail("expected [start_s, end_s], start < end");
+      tool.dropouts.push_back({se[0], se[1]});
+    }
+  }
+  node.RejectUnknownKeys();
+  return tool;
+}
+
+std::optional<TimeInterval> Interval(const ConfigNode& faults, std::string_view key) {
+  if (!faults.Has(key)) return std::nullopt;
+  const ConfigNode node = faults.Required<ConfigNode>(key);
+  const double at = node.Required<double>("at_s", InRange(0.0, 1e9));
+  const double seconds = node.Required<double>("seconds", Positive());
+  node.RejectUnknownKeys();
+  return TimeInterval{at, at + seconds};
+}
+
+Scenario FromRoot(const ConfigNode& root) {
+  Scenario scenario;
+  const ConfigNode tracker = root.Required<ConfigNode>("tracker");
+  const std::string model =
+      tracker.Required<std::string>("model", OneOf({"vicra", "spectra", "vega"}));
+  scenario.tracker = TrackerModelByName(model);
+  if (tracker.Has("frame_rate_hz")) {
+    const double rate = tracker.Required<double>("frame_rate_hz", InRange(1.0, 400.0));
+    scenario.tracker = model == "vega" ? VegaModel(rate) : scenario.tracker;
+    scenario.tracker.frame_rate_hz = rate;
+  }
+  scenario.tracker.marker_noise_rms_mm = tracker.Optional<double>(
+      "noise_rms_mm", scenario.tracker.marker_noise_rms_mm, InRange(0.0, 10.0));
+  if (tracker.Has("pose")) scenario.tracker_to_room = Pose(tracker, "pose");
+  tracker.RejectUnknownKeys();
+
+  scenario.seed = static_cast<std::uint64_t>(root.Optional<int>("seed", 1, AtLeast(0)));
+  std::set<std::string> names;
+  for (const ConfigNode& node : root.Required<std::vector<ConfigNode>>("tools")) {
+    SimulatedTool tool = ParseTool(node);
+    if (!names.insert(tool.name).second) node.FailAt("name", "a second tool named " + tool.name);
+    scenario.tools.push_back(std::move(tool));
+  }
+  if (root.Has("faults")) {
+    const ConfigNode faults = root.Required<ConfigNode>("faults");
+    scenario.faults.bad_crc_fraction =
+        faults.Optional<double>("bad_crc_fraction", 0.0, InRange(0.0, 1.0));
+    scenario.faults.truncated_fraction =
+        faults.Optional<double>("truncated_fraction", 0.0, InRange(0.0, 1.0));
+    scenario.faults.stall = Interval(faults, "stall");
+    scenario.faults.close = Interval(faults, "close");
+    faults.RejectUnknownKeys();
+  }
+  root.RejectUnknownKeys();
+  return scenario;
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::filesystem::path& file) {
+  return FromRoot(LoadConfigFile(file));
+}
+
+Scenario ParseScenario(std::string_view text, const std::filesystem::path& file) {
+  return FromRoot(ParseConfigText(text, file));
+}
+
+Scenario DefaultScenario() {
+  Scenario scenario;
+  scenario.tracker = VicraModel();
+  const std::filesystem::path dir = NdiToolDefinitionsDir();
+  // The reference frame faces the tracker (its markers lie in its y-z plane, normals along x),
+  // 0.9 m away; the stylus 12 cm beside it, moving a few millimetres and degrees.
+  const Rigid3 reference_to_tracker = FromRotationVector(Eigen::Vector3d(0, -1.5707963267948966, 0),
+                                                         Eigen::Vector3d(-40, -60, -900));
+  const Rigid3 stylus_to_tracker =
+      FromRotationVector(Eigen::Vector3d(0.2, -1.4, 0.1), Eigen::Vector3d(10, 80, -950));
+  SimulatedTool reference;
+  reference.name = "Reference";
+  reference.geometry = ndi::LoadRomFile(dir / "8700339.rom").geometry;
+  reference.motion = MakeStatic(reference_to_tracker);
+  SimulatedTool stylus;
+  stylus.name = "Stylus";
+  stylus.geometry = ndi::LoadRomFile(dir / "8700340.rom").geometry;
+  stylus.motion = MakeHeadLike(stylus_to_tracker, 3.0, 2.0, 7);
+  scenario.tools.push_back(std::move(reference));
+  scenario.tools.push_back(std::move(stylus));
+  return scenario;
+}
+
+}  // namespace ostnav::sim
