@@ -4,5 +4,5 @@
 file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(ostnav_server ${sources})
 target_link_libraries(ostnav_server
-  PUBLIC ostnav_core
+  PUBLIC ostnav_core ostnav_ndi
   PRIVATE PkgConfig::LIBUSB Threads::Threads)
