@@ -22,3 +22,7 @@ foreach(entry
     ostnav_bench(${name} ${library})
   endif()
 endforeach()
+# The ICP benchmark runs on the synthetic head of tests/support/.
+if(TARGET icp_bench)
+  target_link_libraries(icp_bench PRIVATE ostnav_test_support)
+endif()

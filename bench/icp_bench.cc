@@ -7,7 +7,7 @@
 // 0.033 mm RMS at the surface centroid (sigma^2 (J^T J)^-1 of the point-to-plane Jacobian).
 #include "registration/closest_point.h"
 #include "registration/icp.h"
-#include "registration/test_surfaces.h"
+#include "tests/support/test_surfaces.h"
 
 #include <benchmark/benchmark.h>
 
@@ -63,7 +63,7 @@ void RunIcp(benchmark::State& state, const IcpOptions& options, double angle_deg
             double distance_mm) {
   const Setup& s = GetSetup();
   const std::vector<Case> cases = MakeCases(10, angle_deg, distance_mm);
-  double rotation_deg = 0, centroid_mm = 0, iterations = 0, converged = 0, runs = 0;
+  double rotation_deg = 0, centroid_mm = 0, iterations = 0, coarse = 0, converged = 0, runs = 0;
   size_t k = 0;
   for (auto _ : state) {
     const Case& c = cases[k++ % cases.size()];
@@ -75,6 +75,7 @@ void RunIcp(benchmark::State& state, const IcpOptions& options, double angle_deg
     centroid_mm +=
         (result.points_to_surface * (s.truth.inverse() * s.centroid) - s.centroid).norm();
     iterations += result.iterations;
+    coarse += result.coarse_iterations;
     converged += result.converged;
     runs += 1;
     state.ResumeTiming();
@@ -82,16 +83,23 @@ void RunIcp(benchmark::State& state, const IcpOptions& options, double angle_deg
   state.counters["rotation_error_deg"] = rotation_deg / runs;
   state.counters["translation_error_mm"] = centroid_mm / runs;
   state.counters["iterations"] = iterations / runs;
+  state.counters["coarse_iterations"] = coarse / runs;
   state.counters["converged_fraction"] = converged / runs;
 }
 
-// The argument is IcpOptions::coarse_max_points (0: the coarse phase uses all 1,000 points).
+// The argument is IcpOptions::coarse_max_points (default 150; 0: the coarse phase uses all 1,000
+// points).
 void BM_IcpPointToPlaneTukey(benchmark::State& state) {
   IcpOptions options;
   options.coarse_max_points = static_cast<int>(state.range(0));
   RunIcp(state, options, 10, 10);
 }
-BENCHMARK(BM_IcpPointToPlaneTukey)->Arg(300)->Arg(150)->Arg(0)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IcpPointToPlaneTukey)
+    ->Arg(300)
+    ->Arg(150)
+    ->Arg(100)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_IcpPointToPlaneTukey20(benchmark::State& state) {
   RunIcp(state, IcpOptions{}, 20, 20);

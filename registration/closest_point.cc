@@ -8,13 +8,16 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 namespace ostnav::registration {
 namespace {
 
-constexpr int kLeafSize = 4;
+constexpr int kLeafSize = 8;
 // Deep enough for any tree built by median splits over 2^31 triangles (depth <= 32), twice.
 constexpr int kStackSize = 64;
+// Added to the gathering radius: far above the rounding error of the distances (1e-13 mm).
+constexpr double kRoundingMarginMm = 1e-6;
 
 PointOnTriangle ClosestPointOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                       const Eigen::Vector3d& b, TriangleRegion edge,
@@ -206,30 +209,127 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query) const {
 
 SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_triangle) const {
   if (!query.allFinite()) throw RefusedInput("closest point: the query point is not finite");
+  int best = hint_triangle >= 0 && hint_triangle < triangle_count()
+                 ? tree_position_[static_cast<size_t>(hint_triangle)]
+                 : -1;
+  double best_d2 = 0;
+  Eigen::Vector3d best_point;
+  Search(query, best, best_d2, best_point, nullptr);
+  return Answer(best, best_d2, best_point);
+}
+
+SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, Neighbourhood& neighbourhood,
+                                       double gather_reach_mm) const {
+  if (!query.allFinite()) throw RefusedInput("closest point: the query point is not finite");
+  if (neighbourhood.tree_ != this) neighbourhood = Neighbourhood{};
+  int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
-  int best = -1;  // tree order
   Eigen::Vector3d best_point = Eigen::Vector3d::Zero();
+  const double reach = neighbourhood.reach_mm_;
+  if (reach > 0 && (query - neighbourhood.center_).squaredNorm() < reach * reach) {
+    // Certified: the nearest triangle is one of these. The same exact test as in the tree.
+    for (int k = 0; k < neighbourhood.count_; ++k) {
+      const int i = neighbourhood.triangles_[static_cast<size_t>(k)];
+      const Triangle& t = triangles_[static_cast<size_t>(i)];
+      const double plane = t.normal.dot(query - t.a);
+      if (plane * plane >= best_d2) continue;
+      Eigen::Vector3d point;
+      const double d2 = SquaredDistance(query, i, point);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best = i;
+        best_point = point;
+      }
+    }
+    return Answer(best, best_d2, best_point);
+  }
+  best = neighbourhood.count_ > 0 ? neighbourhood.triangles_[0] : -1;
+  neighbourhood.tree_ = this;
+  neighbourhood.center_ = query;
+  if (gather_reach_mm > 0) {
+    // One search that also keeps every triangle within the gathering margin of the nearest
+    // (boxes and planes are lower bounds of the distance, so pruning by them loses none), a
+    // little wider than needed so that rounding in the distances cannot matter.
+    Gathering gathering;
+    gathering.margin = 2 * gather_reach_mm + kRoundingMarginMm;
+    Search(query, best, best_d2, best_point, &gathering);
+    Gather(gathering, best, best_d2, gather_reach_mm, neighbourhood);
+  } else {
+    Search(query, best, best_d2, best_point, nullptr);
+    neighbourhood.reach_mm_ = -1;
+    neighbourhood.count_ = 1;
+    neighbourhood.triangles_[0] = best;
+  }
+  return Answer(best, best_d2, best_point);
+}
+
+void ClosestPointTree::Prefetch(const Neighbourhood& neighbourhood) const {
+  if (neighbourhood.tree_ != this || neighbourhood.reach_mm_ <= 0) return;
+  for (int k = 0; k < neighbourhood.count_; ++k) {
+    const char* t = reinterpret_cast<const char*>(
+        &triangles_[static_cast<size_t>(neighbourhood.triangles_[static_cast<size_t>(k)])]);
+    __builtin_prefetch(t);
+    __builtin_prefetch(t + sizeof(Triangle) - 1);
+  }
+}
+
+double ClosestPointTree::SquaredDistance(const Eigen::Vector3d& query, int i,
+                                         Eigen::Vector3d& point) const {
+  const Triangle& t = triangles_[static_cast<size_t>(i)];
+  point = t.degenerate ? ClosestPointOnDegenerateTriangle(query, t.a, t.b, t.c).point
+                       : ClosestPointOnProperTriangle(query, t.a, t.b, t.c).point;
+  return (point - query).squaredNorm();
+}
+
+SurfacePoint ClosestPointTree::Answer(int best, double best_d2,
+                                      const Eigen::Vector3d& best_point) const {
+  SurfacePoint result;
+  const Triangle& triangle = triangles_[static_cast<size_t>(best)];
+  result.point = best_point;
+  result.triangle = triangle.mesh_index;
+  result.normal = normals_[static_cast<size_t>(triangle.mesh_index)];
+  result.distance_mm = std::sqrt(best_d2);
+  return result;
+}
+
+void ClosestPointTree::Search(const Eigen::Vector3d& query, int& best, double& best_d2,
+                              Eigen::Vector3d& best_point, Gathering* gathering) const {
+  best_d2 = std::numeric_limits<double>::infinity();
+  best_point = Eigen::Vector3d::Zero();
+  // Boxes and triangles no nearer than `bound2` cannot matter: farther than the best so far or,
+  // when gathering, farther than the best so far plus the gathering margin.
+  double bound2 = best_d2;
+  auto tighten = [&] {
+    if (gathering == nullptr) {
+      bound2 = best_d2;
+    } else {
+      const double bound = std::sqrt(best_d2) + gathering->margin;
+      bound2 = bound * bound;
+    }
+  };
   auto test_triangle = [&](int i) {
     const Triangle& t = triangles_[static_cast<size_t>(i)];
     // The distance to the triangle's plane is a lower bound: most triangles of a leaf end here.
     const double plane = t.normal.dot(query - t.a);
-    if (plane * plane >= best_d2) return;
-    const Eigen::Vector3d point = t.degenerate
-                                      ? ClosestPointOnDegenerateTriangle(query, t.a, t.b, t.c).point
-                                      : ClosestPointOnProperTriangle(query, t.a, t.b, t.c).point;
-    const double d2 = (point - query).squaredNorm();
+    if (plane * plane >= bound2) return;
+    Eigen::Vector3d point;
+    const double d2 = SquaredDistance(query, i, point);
+    if (gathering != nullptr && d2 < bound2) gathering->Add(d2, i, bound2);
     if (d2 < best_d2) {
       best_d2 = d2;
       best = i;
       best_point = point;
+      tighten();
     }
   };
-  if (hint_triangle >= 0 && hint_triangle < triangle_count()) {
-    test_triangle(tree_position_[static_cast<size_t>(hint_triangle)]);
+  if (best >= 0) {
+    const int hint = best;
+    best = -1;
+    test_triangle(hint);
   }
 
-  // Depth-first, nearer child first; a subtree whose box is no nearer than the best triangle so
-  // far cannot hold a nearer point. Leaves are tested as soon as they are reached.
+  // Depth-first, nearer child first; a subtree whose box is no nearer than the bound cannot hold
+  // a nearer point. Leaves are tested as soon as they are reached.
   auto test_leaf = [&](const Child& leaf) {
     for (int i = leaf.index; i < leaf.index + leaf.count; ++i) test_triangle(i);
   };
@@ -246,7 +346,7 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_tr
   }
   while (size > 0) {
     const Entry entry = stack[--size];
-    if (entry.d2 >= best_d2) continue;
+    if (entry.d2 >= bound2) continue;
     const Node& node = nodes_[static_cast<size_t>(entry.node)];
     const double d2[2] = {
         SquaredDistanceToBox(query, node.children[0].lower, node.children[0].upper),
@@ -254,26 +354,66 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_tr
     const int near = d2[0] <= d2[1] ? 0 : 1;
     const int far = 1 - near;
     // Push the far inner child first so that the near one is popped first.
-    if (d2[far] < best_d2 && node.children[far].count == 0) {
+    if (d2[far] < bound2 && node.children[far].count == 0) {
       stack[size++] = {node.children[far].index, d2[far]};
     }
-    if (d2[near] < best_d2) {
+    if (d2[near] < bound2) {
       if (node.children[near].count > 0) {
         test_leaf(node.children[near]);
       } else {
         stack[size++] = {node.children[near].index, d2[near]};
       }
     }
-    if (d2[far] < best_d2 && node.children[far].count > 0) test_leaf(node.children[far]);
+    if (d2[far] < bound2 && node.children[far].count > 0) test_leaf(node.children[far]);
   }
+}
 
-  SurfacePoint result;
-  const Triangle& triangle = triangles_[static_cast<size_t>(best)];
-  result.point = best_point;
-  result.triangle = triangle.mesh_index;
-  result.normal = normals_[static_cast<size_t>(triangle.mesh_index)];
-  result.distance_mm = std::sqrt(best_d2);
-  return result;
+void ClosestPointTree::Gathering::Add(double d2, int triangle, double bound2) {
+  if (count == kMaxGathered) {
+    // Full: drop what the bound has since excluded; still full, a wide patch is that near (an
+    // outlier far off the skin) and there is no neighbourhood to be had.
+    int kept = 0;
+    for (int k = 0; k < count; ++k) {
+      if (items[k].first < bound2) items[kept++] = items[k];
+    }
+    count = kept;
+    if (count == kMaxGathered) {
+      overflow = true;
+      return;
+    }
+  }
+  items[count++] = {d2, triangle};
+}
+
+void ClosestPointTree::Gather(Gathering& gathering, int best, double best_d2, double reach_mm,
+                              Neighbourhood& neighbourhood) const {
+  const double distance = std::sqrt(best_d2);
+  const double bound = distance + gathering.margin;
+  int count = 0;
+  for (int k = 0; k < gathering.count; ++k) {
+    if (gathering.items[k].first <= bound * bound) gathering.items[count++] = gathering.items[k];
+  }
+  if (gathering.overflow || count == 0) {
+    // No certificate, but the nearest triangle is still a good hint for the next search.
+    neighbourhood.reach_mm_ = -1;
+    neighbourhood.count_ = 1;
+    neighbourhood.triangles_[0] = best;
+    return;
+  }
+  std::sort(gathering.items, gathering.items + count);
+  neighbourhood.reach_mm_ = reach_mm;
+  if (count > Neighbourhood::kCapacity) {
+    // Keep the nearest kCapacity; they certify queries while d + 2 |q - c| stays below the
+    // distance of the first one left out (less a margin for rounding).
+    const double first_left_out = std::sqrt(gathering.items[Neighbourhood::kCapacity].first);
+    neighbourhood.reach_mm_ =
+        std::min(reach_mm, (first_left_out - distance) / 2 - kRoundingMarginMm);
+    count = Neighbourhood::kCapacity;
+  }
+  neighbourhood.count_ = count;
+  for (int k = 0; k < count; ++k) {
+    neighbourhood.triangles_[static_cast<size_t>(k)] = gathering.items[k].second;
+  }
 }
 
 }  // namespace ostnav::registration

@@ -5,15 +5,18 @@
 // ClosestPointTree is built once over the triangles of a mesh (an axis-aligned bounding-box tree,
 // median split, a few triangles per leaf) and then answers many queries; a query may pass a hint
 // (the triangle found for a nearby point, e.g. the same point in the previous ICP iteration),
-// whose distance bounds the search from the start. The point-triangle distance is Ericson's
-// Voronoi-region method (Real-Time Collision Detection, 2005, section 5.1.5). Everything is in the
-// frame of the mesh, in millimetres.
+// whose distance bounds the search from the start, or a Neighbourhood gathered around an earlier
+// query, which answers later queries close by without searching the tree, still exactly. The
+// point-triangle distance is Ericson's Voronoi-region method (Real-Time Collision Detection, 2005,
+// section 5.1.5). Everything is in the frame of the mesh, in millimetres.
 
 #include "registration/triangle_mesh.h"
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace ostnav::registration {
@@ -49,6 +52,28 @@ struct SurfacePoint {
 
 class ClosestPointTree {
  public:
+  // The triangles near an earlier query point c, which certify the answer for any later query q
+  // closer than `reach_mm` to c: if d is the distance from c to the surface, the closest triangle
+  // to q is at most d + |q - c| from q, hence at most d + 2 |q - c| < d + 2 reach from c, and every
+  // triangle that near c is in the list. ICP asks about each collected point again and again as
+  // the registration settles, each time moved a little: then a handful of exact point-triangle
+  // tests replace the tree search. A default-constructed one holds nothing; one gathered by
+  // another tree is ignored.
+  class Neighbourhood {
+   public:
+    static constexpr int kCapacity = 24;
+    Eigen::Vector3d center() const { return center_; }
+    double reach_mm() const { return reach_mm_; }
+
+   private:
+    friend class ClosestPointTree;
+    const ClosestPointTree* tree_ = nullptr;  // that gathered it
+    Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
+    double reach_mm_ = -1;  // < 0: certifies nothing (count_ may still be 1: a hint)
+    int count_ = 0;
+    std::array<int, kCapacity> triangles_{};  // tree order, nearest to center_ first
+  };
+
   // Copies the triangle geometry: the mesh need not outlive the tree. Throws RefusedInput for a
   // mesh without triangles or an invalid one (see MeshProblem).
   explicit ClosestPointTree(const TriangleMesh& mesh);
@@ -59,6 +84,16 @@ class ClosestPointTree {
   // The same distance, found faster when `hint_triangle` (an index into the mesh's triangles, or
   // -1 for none) is at or near the answer.
   SurfacePoint Closest(const Eigen::Vector3d& query, int hint_triangle) const;
+  // The same distance again. When `query` is within the reach of `neighbourhood`, from its
+  // triangles alone; otherwise by a tree search (hinted by the neighbourhood's nearest triangle),
+  // after which, if `gather_reach_mm` > 0, `neighbourhood` is gathered anew around `query` with a
+  // reach of at most `gather_reach_mm` (less where more than kCapacity triangles are that near).
+  SurfacePoint Closest(const Eigen::Vector3d& query, Neighbourhood& neighbourhood,
+                       double gather_reach_mm) const;
+
+  // Asks the memory system for the triangles of `neighbourhood` ahead of a Closest() with it (ICP
+  // calls it for the next point while it answers this one): the queries wait mostly on memory.
+  void Prefetch(const Neighbourhood& neighbourhood) const;
 
   int triangle_count() const { return static_cast<int>(normals_.size()); }
 
@@ -82,6 +117,27 @@ class ClosestPointTree {
     int mesh_index;
     bool degenerate;
   };
+
+  // What a gathering search keeps: the triangles (tree order) within `margin` of the nearest
+  // found so far, with their squared distances; overflow: more than fit.
+  struct Gathering {
+    static constexpr int kMaxGathered = 4 * Neighbourhood::kCapacity;
+    double margin = 0;
+    std::pair<double, int> items[kMaxGathered];
+    int count = 0;
+    bool overflow = false;
+    void Add(double d2, int triangle, double bound2);
+  };
+  // Tree search for the nearest triangle (tree order) and its squared distance; `best` in: a
+  // hint (tree order) or -1. With `gathering`, also keeps the triangles near the nearest.
+  void Search(const Eigen::Vector3d& query, int& best, double& best_d2, Eigen::Vector3d& best_point,
+              Gathering* gathering) const;
+  // Squared distance from `query` to triangle i (tree order), and the closest point on it.
+  double SquaredDistance(const Eigen::Vector3d& query, int i, Eigen::Vector3d& point) const;
+  // `neighbourhood` (center and tree already set) from a gathering search's triangles.
+  void Gather(Gathering& gathering, int best, double best_d2, double reach_mm,
+              Neighbourhood& neighbourhood) const;
+  SurfacePoint Answer(int best, double best_d2, const Eigen::Vector3d& best_point) const;
 
   Child Build(std::vector<int>& order, std::vector<Eigen::Vector3d>& centroids, int begin, int end,
               const std::vector<Triangle>& unordered);

@@ -29,8 +29,9 @@ struct Match {
   Eigen::Vector3d q;  // the closest surface point
   Eigen::Vector3d n;  // the surface normal there
   double distance = 0;
-  double weight = 0;   // 0: not used in this iteration
-  bool active = true;  // false: not part of the current phase (coarse subsampling)
+  double weight = 0;     // 0: not used in this iteration
+  bool active = true;    // false: not part of the current phase (coarse subsampling)
+  bool queried = false;  // x, q, n and distance hold a match (of an earlier iteration)
 };
 
 void CheckInput(const std::vector<Eigen::Vector3d>& points, const Rigid3& initial,
@@ -260,15 +261,34 @@ std::vector<size_t> SpatialOrder(const std::vector<Eigen::Vector3d>& points) {
   return order;
 }
 
+// In the fine phase the points settle by hundredths of a millimetre per iteration: a point that
+// moved less than this since its previous query gathers the triangles around it (a
+// ClosestPointTree::Neighbourhood), which then answer its next queries exactly without a tree
+// search, while it stays within this distance. The gathering search prunes at the distance plus
+// twice this, so a smaller reach is a cheaper search: measured 0.25 mm 14 ms, 0.1 mm 8.5 ms,
+// 0.05 mm the same (bench/icp_bench.cc). In the coarse phase the points still move by millimetres.
+constexpr double kGatherReachMm = 0.1;
+
 void FindMatches(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& order,
-                 const ClosestPointTree& surface, const Rigid3& points_to_surface,
-                 std::vector<int>& hints, std::vector<Match>& matches) {
-  for (const size_t i : order) {
+                 const ClosestPointTree& surface, const Rigid3& points_to_surface, bool fine,
+                 std::vector<ClosestPointTree::Neighbourhood>& neighbourhoods,
+                 std::vector<Match>& matches) {
+  const ClosestPointTree::Neighbourhood* previous = nullptr;  // of the point before in `order`
+  for (size_t k = 0; k < order.size(); ++k) {
+    const size_t i = order[k];
     Match& match = matches[i];
     if (!match.active) continue;
-    match.x = points_to_surface * points[i];
-    const SurfacePoint closest = surface.Closest(match.x, hints[i]);
-    hints[i] = closest.triangle;
+    if (k + 1 < order.size()) surface.Prefetch(neighbourhoods[order[k + 1]]);
+    const Eigen::Vector3d x = points_to_surface * points[i];
+    // A point asked for the first time starts from its spatial neighbour's triangles: a hint a
+    // few millimetres away is far better than none.
+    if (!match.queried && previous != nullptr) neighbourhoods[i] = *previous;
+    const bool gather =
+        fine && (!match.queried || (x - match.x).squaredNorm() < kGatherReachMm * kGatherReachMm);
+    const SurfacePoint closest = surface.Closest(x, neighbourhoods[i], gather ? kGatherReachMm : 0);
+    previous = &neighbourhoods[i];
+    match.x = x;
+    match.queried = true;
     match.q = closest.point;
     match.n = closest.normal;
     match.distance = closest.distance_mm;
@@ -308,7 +328,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   CheckInput(points, initial_points_to_surface, options, anchors);
   IcpResult result;
   Rigid3 points_to_surface = initial_points_to_surface;
-  std::vector<int> hints(points.size(), -1);
+  std::vector<ClosestPointTree::Neighbourhood> neighbourhoods(points.size());
   std::vector<Match> matches(points.size());
   const std::vector<size_t> order = SpatialOrder(points);
   double gate = options.initial_gate_mm;
@@ -328,7 +348,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   constexpr double kCoarseToleranceFactor = 10;
 
   for (int iteration = 0; iteration < options.max_iterations && !finished; ++iteration) {
-    FindMatches(points, order, surface, points_to_surface, hints, matches);
+    FindMatches(points, order, surface, points_to_surface, !coarse, neighbourhoods, matches);
     if (coarse || options.kernel == RobustKernel::kNone) {
       WeightTrimmed(matches, gate, options);
     } else {
@@ -379,7 +399,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   // The final pose, with the distances and inliers recomputed there for every point.
   result.points_to_surface = points_to_surface;
   set_active(false);
-  FindMatches(points, order, surface, points_to_surface, hints, matches);
+  FindMatches(points, order, surface, points_to_surface, true, neighbourhoods, matches);
   if (options.kernel == RobustKernel::kNone || coarse) {
     WeightTrimmed(matches, gate, options);
   } else {

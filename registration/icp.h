@@ -42,7 +42,7 @@ struct IcpOptions {
   double trim_fraction = 0.1;  // of the gated correspondences, per iteration
   // The coarse phase uses at most this many of the points (evenly spaced through the input; 0:
   // all): it only has to reach the basin of the fine phase, which uses every point.
-  int coarse_max_points = 300;
+  int coarse_max_points = 150;
 
   // Fine phase, on all the points. With kNone it stays trimmed least squares (no kernel).
   RobustKernel kernel = RobustKernel::kTukey;
@@ -51,9 +51,12 @@ struct IcpOptions {
   double kernel_scale_mm = 0;
 
   // The fine phase has converged when an iteration rotates by less than this and moves the
-  // points' centroid by less than this; the coarse phase stops at 10 times these.
-  double rotation_tolerance_rad = 5e-5;  // 0.003 deg: far below the noise floor
-  double translation_tolerance_mm = 5e-3;
+  // points' centroid by less than this; the coarse phase stops at 10 times these. Tied to the
+  // noise floor of a registration of 1,000 points with 0.25 mm noise on a face (about 0.055 deg
+  // and 0.033 mm): the fine phase shrinks its steps about 6-fold per iteration, so what is left
+  // after the last step is about a fifth of it, 0.002 deg and 0.002 mm.
+  double rotation_tolerance_rad = 1.5e-4;  // 0.009 deg
+  double translation_tolerance_mm = 1e-2;
 
   // Smallest / largest eigenvalue of the scaled normal equations below this: a direction is not
   // constrained by the surface.

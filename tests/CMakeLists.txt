@@ -19,7 +19,11 @@ endfunction()
 
 ostnav_layer_tests(core ostnav_core nlohmann_json::nlohmann_json)
 if(TARGET ostnav_registration)
-  ostnav_layer_tests(registration ostnav_registration)
+  # Synthetic surfaces with ground truth (tests/support/), for the tests and bench/ only: never
+  # part of a shipped library.
+  add_library(ostnav_test_support support/test_surfaces.cc)
+  target_link_libraries(ostnav_test_support PUBLIC ostnav_registration PRIVATE ${VTK_LIBRARIES})
+  ostnav_layer_tests(registration ostnav_registration ostnav_test_support)
 endif()
 if(TARGET ostnav_calibration)
   ostnav_layer_tests(calibration ostnav_calibration Ceres::ceres)
@@ -45,6 +49,12 @@ if(TARGET ostnav_server)
 endif()
 if(TARGET ostnav_sim)
   ostnav_layer_tests(sim ostnav_sim)
+endif()
+# The command-line programs, run as real processes from bin/ on files the tests write.
+if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_support)
+  ostnav_layer_tests(tools ostnav_core ostnav_registration ostnav_test_support
+    nlohmann_json::nlohmann_json)
+  add_dependencies(tools_tests ostnav-calibrate ostnav-sim-record)
 endif()
 
 # libFuzzer target for the ndi/ decoders, only in a clang build configured with OSTNAV_FUZZ=ON

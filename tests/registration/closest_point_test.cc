@@ -2,7 +2,7 @@
 #include "registration/closest_point.h"
 
 #include "core/refused_input.h"
-#include "registration/test_surfaces.h"
+#include "tests/support/test_surfaces.h"
 
 #include <Eigen/Geometry>
 
@@ -113,6 +113,56 @@ TEST_F(ClosestPointTreeTest, AgreesWithBruteForceOn10000Queries) {
   }
 }
 
+// A neighbourhood gathered at c answers exactly for queries within its reach of c (from its
+// triangles alone) and beyond it (by a tree search, after which it is gathered anew): queries at
+// c plus steps of up to twice the reach, as an ICP point settles or jumps, against brute force.
+TEST_F(ClosestPointTreeTest, NeighbourhoodAnswersAgreeWithBruteForce) {
+  const TriangleMesh& mesh = *mesh_;
+  const ClosestPointTree tree(mesh);
+  std::mt19937 rng(7);
+  // Near the skin, and outliers up to 20 mm off (whose wide neighbourhoods overflow).
+  constexpr int kCenters = 500;  // x 2 reaches x 6 queries x 20k triangles of brute force: 3 s
+  std::vector<Eigen::Vector3d> centers = SampleSurface(mesh, kCenters, rng);
+  std::normal_distribution<double> off(0, 0.5);
+  for (size_t i = 0; i < centers.size(); ++i) {
+    const double sigma = i % 10 == 0 ? 20.0 : 0.5;
+    centers[i] += sigma / 0.5 * Eigen::Vector3d(off(rng), off(rng), off(rng));
+  }
+  std::uniform_real_distribution<double> unit(-1, 1);
+  int within_reach = 0, certified = 0;
+  for (const double reach : {0.25, 1.0}) {
+    for (size_t i = 0; i < centers.size(); ++i) {
+      ClosestPointTree::Neighbourhood neighbourhood;
+      const SurfacePoint first = tree.Closest(centers[i], neighbourhood, reach);
+      ASSERT_NEAR(first.distance_mm, BruteForceDistance(mesh, centers[i]), 1e-9) << i;
+      EXPECT_LE(neighbourhood.reach_mm(), reach);
+      certified += neighbourhood.reach_mm() > 0;
+      // Five steps from the centre, from well inside the reach to twice it, in any direction.
+      for (int step = 0; step < 5; ++step) {
+        Eigen::Vector3d direction(unit(rng), unit(rng), unit(rng));
+        direction.normalize();
+        const Eigen::Vector3d query = centers[i] + (0.1 + 0.45 * step) * reach * direction;
+        within_reach += neighbourhood.reach_mm() > 0 &&
+                        (query - neighbourhood.center()).norm() < neighbourhood.reach_mm();
+        const SurfacePoint found = tree.Closest(query, neighbourhood, reach);
+        ASSERT_NEAR(found.distance_mm, BruteForceDistance(mesh, query), 1e-9)
+            << "centre " << i << " step " << step << " reach " << reach;
+        ASSERT_NEAR((found.point - query).norm(), found.distance_mm, 1e-12);
+      }
+    }
+  }
+  // Most surface points get a certificate, and many later queries are answered from it.
+  EXPECT_GT(certified, 2 * kCenters * 8 / 10);
+  EXPECT_GT(within_reach, 2 * kCenters);
+  // A neighbourhood gathered by another tree is not used: the answer is this tree's.
+  const TriangleMesh square = MakeFlatSquare(10, 2);
+  const ClosestPointTree other(square);
+  ClosestPointTree::Neighbourhood foreign;
+  other.Closest(Eigen::Vector3d(0, 0, 1), foreign, 1.0);
+  const Eigen::Vector3d q(0, 0, 1);
+  EXPECT_NEAR(tree.Closest(q, foreign, 1.0).distance_mm, BruteForceDistance(mesh, q), 1e-9);
+}
+
 TEST(ClosestPointTreeRefusalTest, RefusesEmptyOrInvalidMeshesAndNonFiniteQueries) {
   EXPECT_THROW(ClosestPointTree(TriangleMesh{}), RefusedInput);
   TriangleMesh bad = MakeFlatSquare(10, 2);
@@ -125,6 +175,8 @@ TEST(ClosestPointTreeRefusalTest, RefusesEmptyOrInvalidMeshesAndNonFiniteQueries
   }
   const ClosestPointTree tree(MakeFlatSquare(10, 2));
   EXPECT_THROW(tree.Closest(Eigen::Vector3d(0, std::nan(""), 0)), RefusedInput);
+  ClosestPointTree::Neighbourhood neighbourhood;
+  EXPECT_THROW(tree.Closest(Eigen::Vector3d(0, std::nan(""), 0), neighbourhood, 1.0), RefusedInput);
   // Flat square: the closest point straight below, with the +z normal (counter-clockwise winding).
   const SurfacePoint above = tree.Closest(Eigen::Vector3d(1, 2, 7));
   EXPECT_NEAR(above.distance_mm, 7, 1e-12);

@@ -4,8 +4,8 @@
 
 #include "core/refused_input.h"
 
-#include "registration/test_surfaces.h"
 #include "tests/registration/head_case.h"
+#include "tests/support/test_surfaces.h"
 
 #include <gtest/gtest.h>
 

@@ -5,8 +5,8 @@
 
 #include "core/rigid_transform.h"
 #include "registration/closest_point.h"
-#include "registration/test_surfaces.h"
 #include "registration/triangle_mesh.h"
+#include "tests/support/test_surfaces.h"
 
 #include <Eigen/Core>
 

@@ -4,8 +4,8 @@
 #include "registration/icp.h"
 
 #include "core/refused_input.h"
-#include "registration/test_surfaces.h"
 #include "tests/registration/head_case.h"
+#include "tests/support/test_surfaces.h"
 
 #include <gtest/gtest.h>
 
@@ -68,7 +68,8 @@ TEST(IcpTest, ExactPointsLandOnTheTruth) {
   const PoseErrors errors = Errors(result, c);
   Print("exact", result, errors);
   ASSERT_TRUE(result.converged) << result.message;
-  // Only the convergence tolerances (5e-5 rad, 5e-3 mm per iteration) remain.
+  // Only what the convergence tolerances (1.5e-4 rad, 1e-2 mm per iteration) leave remains: with
+  // exact data the steps shrink much faster than with noise.
   EXPECT_LT(errors.points_rms_mm, 1e-3);
   EXPECT_LT(result.rms_mm, 1e-3);
   EXPECT_EQ(result.inlier_count, 500);
@@ -110,7 +111,7 @@ TEST(IcpTest, PointToPlaneWithTukeyReachesTheNoiseFloor) {
 }
 
 // Point-to-point converges only linearly (the points slide slowly along the smooth skin): it
-// needs hundreds of iterations, and is stopped at 10x looser increments (1e-4 rad, 1e-2 mm).
+// needs hundreds of iterations, and is stopped at increments of 1e-4 rad and 1e-2 mm.
 // Measured: 0.35-0.45 deg, 0.65-0.85 mm RMS at the points after 180-650 iterations. Looser
 // requirement: 1 mm RMS at the points (point-to-plane: 0.1 mm), from about 20 mm at the start.
 TEST(IcpTest, PointToPointConvergesToo) {

@@ -2,7 +2,7 @@
 // error naming the file for anything that is not a triangle mesh.
 #include "registration/triangle_mesh.h"
 
-#include "registration/test_surfaces.h"
+#include "tests/support/test_surfaces.h"
 
 #include <gtest/gtest.h>
 

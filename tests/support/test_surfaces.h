@@ -1,7 +1,7 @@
 #pragma once
 // Synthetic surfaces and collected-point sets with known ground truth, for the registration tests
-// and benchmarks (there is no CT in the repository). Kept in the library so that tests/ and
-// bench/ share one definition; nothing in the navigation path uses it.
+// and benchmarks (there is no CT in the repository). Built as ostnav_test_support, linked only by
+// tests/ and bench/, never shipped in ostnav_registration.
 //
 // The head: a closed skin-like surface in the "image" frame, centred near the origin, x to the
 // patient's left, y anterior (the face looks towards +y), z superior; about 150 x 210 x 230 mm,

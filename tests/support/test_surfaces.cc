@@ -1,4 +1,4 @@
-#include "registration/test_surfaces.h"
+#include "tests/support/test_surfaces.h"
 
 #include <vtkCellArray.h>
 #include <vtkFlyingEdges3D.h>

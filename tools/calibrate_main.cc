@@ -1,0 +1,679 @@
+// ostnav-calibrate: calibration and registration offline, on recordings and point files.
+//
+//   ostnav-calibrate pivot --recording F.igs.mha --tool StylusToTracker
+//                          [--reference ReferenceToTracker] [--frames A:B] [--json]
+//   ostnav-calibrate axis --recording F.igs.mha --tool ... [--reference ...] [--frames A:B]
+//                         (--tip X,Y,Z | --pivot-recording P.igs.mha) [--json]
+//   ostnav-calibrate register-points --fixed F.csv --moving M.csv [--targets T.csv]
+//                                    [--fle-mm 0.25] [--json]
+//   ostnav-calibrate register-surface --points P.csv --surface S.stl [--initial T.txt] [--json]
+//
+// The numbers come from the libraries (calibration/, registration/); this file only reads the
+// files, calls them and prints. Exit codes: 0 success; 2 refused input (RefusedInput: the data
+// cannot give a trustworthy answer; the reason on stderr), which includes a pivot that is not
+// confident and an ICP that did not converge: their numbers are still printed, for diagnosis,
+// with a warning; 1 any other error (a file that is missing, empty or cannot be parsed, a bad
+// command line, which also prints the usage).
+#include "calibration/axis_calibration.h"
+#include "calibration/pivot_calibration.h"
+#include "core/refused_input.h"
+#include "core/rigid_transform.h"
+#include "core/sequence_file.h"
+#include "core/timed_pose.h"
+#include "core/transform_name.h"
+#include "registration/closest_point.h"
+#include "registration/icp.h"
+#include "registration/paired_point.h"
+#include "registration/point_csv.h"
+#include "registration/triangle_mesh.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+using ostnav::RefusedInput;
+using ostnav::Rigid3;
+using Json = nlohmann::ordered_json;
+
+constexpr const char* kUsage = R"(usage:
+  ostnav-calibrate pivot --recording F.igs.mha --tool StylusToTracker
+                         [--reference ReferenceToTracker] [--frames A:B] [--json]
+      tip offset (mm, tool frame) and pivot point (mm, reference frame, or tracker frame without
+      --reference) from a pivot recording; frames where the tool or the reference is not OK are
+      skipped and counted.
+  ostnav-calibrate axis --recording F.igs.mha --tool StylusToTracker [--reference ...]
+                        [--frames A:B] (--tip X,Y,Z | --pivot-recording P.igs.mha) [--json]
+      shaft direction (tool frame, from the tip towards the markers) from a spin recording, and
+      StylusTipToStylus; the tip comes from --tip (mm, tool frame) or from a pivot calibration of
+      P.igs.mha with the same --tool and --reference (all its frames).
+  ostnav-calibrate register-points --fixed F.csv --moving M.csv [--targets T.csv]
+                                   [--fle-mm 0.25] [--json]
+      MovingToFixed from paired points (rows x,y,z or name,x,y,z; paired by name when both files
+      have names, by order when neither has), FRE, residuals, leave-one-out, and the predicted
+      TRE at the targets (fixed frame) from --fle-mm or, without it, the FLE estimated from FRE.
+  ostnav-calibrate register-surface --points P.csv --surface S.stl [--initial T.txt] [--json]
+      PointsToSurface by ICP onto a mesh (.stl .obj .ply .vtp .vtk); --initial is a file of 16
+      row-major numbers (default: identity).
+  --frames A:B   inclusive and zero-based, as frame indices appear in sequence files
+  --json         one JSON object on stdout instead of the table
+exit codes: 0 success; 2 refused input, with the reason on stderr (too little rotation, collinear
+points, ...), also a pivot that is not confident or an ICP that did not converge: the numbers are
+printed, with a warning, but must not be used; 1 other errors: a file that is missing, empty or
+malformed (a CSV field that is not a finite number, NaN included, names its file and line), a
+bad command line)
+)";
+
+// A wrong command line: exit 1 with the usage.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A result that was computed but must not be trusted (exit 2). Its numbers have been printed.
+class UntrustedResult : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// ----------------------------------------------------------------------------------------------
+// Command line
+
+// Options of one subcommand: --name value, or --name alone for flags.
+class Arguments {
+ public:
+  Arguments(const std::vector<std::string>& args, const std::set<std::string>& value_options,
+            const std::set<std::string>& flag_options) {
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      const std::string& name = args[i];
+      if (values_.count(name) != 0 || flags_.count(name) != 0) {
+        throw UsageError(name + " is given twice");
+      }
+      if (value_options.count(name) != 0) {
+        if (i + 1 >= args.size()) throw UsageError(name + " needs a value");
+        values_[name] = args[++i];
+      } else if (flag_options.count(name) != 0) {
+        flags_.insert(name);
+      } else {
+        throw UsageError("unknown option or argument '" + name + "'");
+      }
+    }
+  }
+
+  std::optional<std::string> Get(const std::string& name) const {
+    const auto it = values_.find(name);
+    if (it == values_.end()) return std::nullopt;
+    return it->second;
+  }
+  std::string Required(const std::string& name) const {
+    const std::optional<std::string> value = Get(name);
+    if (!value) throw UsageError(name + " is required");
+    return *value;
+  }
+  bool Flag(const std::string& name) const { return flags_.count(name) != 0; }
+
+ private:
+  std::map<std::string, std::string> values_;
+  std::set<std::string> flags_;
+};
+
+double ParseNumber(const std::string& what, const std::string& text) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || !std::isfinite(value)) {
+    throw UsageError(what + ": '" + text + "' is not a finite number");
+  }
+  return value;
+}
+
+// "12.5,-4,-158" -> a vector.
+Eigen::Vector3d ParseVector3(const std::string& option, const std::string& text) {
+  std::vector<std::string> parts(1);
+  for (char c : text) {
+    if (c == ',') {
+      parts.emplace_back();
+    } else {
+      parts.back() += c;
+    }
+  }
+  if (parts.size() != 3) throw UsageError(option + " needs X,Y,Z, got '" + text + "'");
+  return {ParseNumber(option, parts[0]), ParseNumber(option, parts[1]),
+          ParseNumber(option, parts[2])};
+}
+
+// Inclusive zero-based frame range.
+struct FrameRange {
+  std::size_t first = 0;
+  std::size_t last = 0;
+};
+
+std::size_t ParseFrameIndex(const std::string& range, const std::string& text) {
+  const bool digits = !text.empty() && std::all_of(text.begin(), text.end(),
+                                                   [](char c) { return c >= '0' && c <= '9'; });
+  if (!digits || text.size() > 9) {
+    throw UsageError("--frames " + range + ": '" + text +
+                     "' is not a frame index (A:B, zero-based, inclusive)");
+  }
+  return std::stoul(text);
+}
+
+// "A:B" checked against a recording of `frame_count` frames; all frames when absent.
+FrameRange ParseFrameRange(const std::optional<std::string>& text, std::size_t frame_count) {
+  if (!text) return {0, frame_count == 0 ? 0 : frame_count - 1};
+  const std::size_t colon = text->find(':');
+  if (colon == std::string::npos) {
+    throw UsageError("--frames " + *text + ": expected A:B (zero-based, inclusive)");
+  }
+  FrameRange range{ParseFrameIndex(*text, text->substr(0, colon)),
+                   ParseFrameIndex(*text, text->substr(colon + 1))};
+  if (range.first > range.last) {
+    throw UsageError("--frames " + *text + ": the first frame is after the last");
+  }
+  if (range.last >= frame_count) {
+    throw UsageError("--frames " + *text + ": the recording has " + std::to_string(frame_count) +
+                     " frames (0 to " + std::to_string(frame_count == 0 ? 0 : frame_count - 1) +
+                     ")");
+  }
+  return range;
+}
+
+// ----------------------------------------------------------------------------------------------
+// Recordings
+
+// The poses of --tool relative to --reference, one per frame of the range; a frame where either
+// transform is missing or not OK becomes a non-OK pose, which the calibrations skip and count.
+struct ToolPoses {
+  std::string tool_frame;       // "Stylus"
+  std::string reference_frame;  // "Reference", or "Tracker" without --reference
+  std::size_t frame_count = 0;  // in the file
+  FrameRange range;
+  std::vector<ostnav::TimedPose> tool_to_reference;
+};
+
+ToolPoses ReadToolPoses(const std::string& path, const std::string& tool,
+                        const std::optional<std::string>& reference,
+                        const std::optional<std::string>& frames) {
+  ostnav::TransformName tool_name("A", "B");
+  try {
+    tool_name = ostnav::TransformName::Parse(tool);
+  } catch (const ostnav::TransformNameError& e) {
+    throw UsageError("--tool " + tool + ": " + e.what());
+  }
+  ToolPoses result;
+  result.tool_frame = tool_name.from();
+  result.reference_frame = tool_name.to();
+  if (reference) {
+    ostnav::TransformName reference_name("A", "B");
+    try {
+      reference_name = ostnav::TransformName::Parse(*reference);
+    } catch (const ostnav::TransformNameError& e) {
+      throw UsageError("--reference " + *reference + ": " + e.what());
+    }
+    if (reference_name.to() != tool_name.to()) {
+      throw UsageError("--tool " + tool + " and --reference " + *reference +
+                       " must map into the same frame (" + tool_name.to() + " vs " +
+                       reference_name.to() + ")");
+    }
+    result.reference_frame = reference_name.from();
+  }
+
+  const ostnav::Sequence sequence = ostnav::ReadSequenceFile(path);
+  result.frame_count = sequence.frames.size();
+  if (sequence.frames.empty()) throw RefusedInput(path + ": the recording has no frames");
+  result.range = ParseFrameRange(frames, sequence.frames.size());
+
+  bool tool_seen = false;
+  bool reference_seen = !reference;
+  for (const ostnav::SequenceFrame& frame : sequence.frames) {
+    tool_seen = tool_seen || frame.FindTransform(tool) != nullptr;
+    reference_seen = reference_seen || frame.FindTransform(*reference) != nullptr;
+  }
+  for (const auto& [seen, name] :
+       {std::pair{tool_seen, tool}, std::pair{reference_seen, reference.value_or("")}}) {
+    if (seen) continue;
+    std::string names;
+    for (const ostnav::SequenceTransform& t : sequence.frames.front().transforms) {
+      names += names.empty() ? "" : ", ";
+      names += t.name;
+    }
+    throw std::runtime_error(path + ": no frame has a transform " + name + " (frame 0 has: " +
+                             (names.empty() ? std::string("none") : names) + ")");
+  }
+
+  for (std::size_t f = result.range.first; f <= result.range.last; ++f) {
+    ostnav::TimedPose pose;
+    pose.timestamp_s = sequence.frames[f].timestamp_s;
+    pose.status = ostnav::PoseStatus::kMissing;
+    const std::optional<Rigid3> tool_to_tracker = sequence.OkTransform(f, tool);
+    if (!reference) {
+      if (tool_to_tracker) {
+        pose.status = ostnav::PoseStatus::kOk;
+        pose.transform = *tool_to_tracker;
+      }
+    } else {
+      const std::optional<Rigid3> reference_to_tracker = sequence.OkTransform(f, *reference);
+      if (tool_to_tracker && reference_to_tracker) {
+        pose.status = ostnav::PoseStatus::kOk;
+        pose.transform = reference_to_tracker->inverse(Eigen::Isometry) * *tool_to_tracker;
+      }
+    }
+    result.tool_to_reference.push_back(pose);
+  }
+  return result;
+}
+
+// ----------------------------------------------------------------------------------------------
+// Printing
+
+Json JsonVector(const Eigen::Vector3d& v) {
+  return Json::array({v.x(), v.y(), v.z()});
+}
+Json JsonRowMajor(const Rigid3& transform) {
+  const ostnav::RowMajor16 values = ostnav::ToRowMajor(transform);
+  return Json(std::vector<double>(values.begin(), values.end()));
+}
+// JSON has no infinity: a leave-one-out distance that does not exist is null.
+Json JsonNumbers(const std::vector<double>& values) {
+  Json array = Json::array();
+  for (double v : values) array.push_back(std::isfinite(v) ? Json(v) : Json(nullptr));
+  return array;
+}
+
+std::string Fixed(double value, int decimals = 3) {
+  if (!std::isfinite(value)) return "n/a";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(decimals) << value;
+  return s.str();
+}
+std::string Text(const Eigen::Vector3d& v, int decimals = 3) {
+  return Fixed(v.x(), decimals) + "  " + Fixed(v.y(), decimals) + "  " + Fixed(v.z(), decimals);
+}
+
+// One "  label    value" row of a table.
+void Row(const std::string& label, const std::string& value) {
+  std::cout << "  " << std::left << std::setw(36) << label << value << "\n";
+}
+
+void RowMajorRows(const std::string& label, const Rigid3& transform) {
+  const ostnav::RowMajor16 m = ostnav::ToRowMajor(transform);
+  std::string all;
+  for (double v : m) {
+    all += all.empty() ? "" : " ";
+    all += ostnav::FormatShortest(v);
+  }
+  Row(label + " (16 row-major)", all);
+}
+
+struct Summary {
+  double median = 0, p95 = 0, max = 0;
+};
+Summary Summarize(std::vector<double> values) {
+  Summary s;
+  if (values.empty()) return s;
+  std::sort(values.begin(), values.end());
+  auto at = [&](double q) {
+    return values[static_cast<std::size_t>(
+        std::lround(q * static_cast<double>(values.size() - 1)))];
+  };
+  s.median = at(0.5);
+  s.p95 = at(0.95);
+  s.max = values.back();
+  return s;
+}
+
+std::string RangeText(const ToolPoses& poses) {
+  return std::to_string(poses.range.first) + ":" + std::to_string(poses.range.last) + " of " +
+         std::to_string(poses.frame_count);
+}
+
+// ----------------------------------------------------------------------------------------------
+// pivot
+
+int Pivot(const std::vector<std::string>& args) {
+  const Arguments a(args, {"--recording", "--tool", "--reference", "--frames"}, {"--json"});
+  const std::string recording = a.Required("--recording");
+  const std::string tool = a.Required("--tool");
+  const ToolPoses poses = ReadToolPoses(recording, tool, a.Get("--reference"), a.Get("--frames"));
+  const ostnav::calibration::PivotResult r =
+      ostnav::calibration::CalibratePivot(poses.tool_to_reference);
+
+  const std::string quality = r.confident() ? "good" : "poor";
+  if (a.Flag("--json")) {
+    Json j;
+    j["recording"] = recording;
+    j["tool"] = tool;
+    j["reference_frame"] = poses.reference_frame;
+    j["frames"] = {poses.range.first, poses.range.last};
+    j["tip_offset_mm"] = JsonVector(r.tip_in_tool_mm);
+    j["pivot_point_mm"] = JsonVector(r.pivot_in_reference_mm);
+    j["rms_mm"] = r.rms_mm;
+    j["residuals_mm"] = JsonNumbers(r.residual_mm);
+    j["inliers"] = r.inlier_count;
+    j["usable"] = r.usable_count;
+    j["skipped"] = r.skipped_count;
+    j["rotation_spread_deg"] = r.rotation_spread_deg;
+    j["method"] = std::string(ostnav::calibration::ToString(r.method));
+    j["refined"] = r.refined;
+    j["quality"] = quality;
+    j["confident"] = r.confident();
+    j["quality_reason"] = r.quality_reason;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    const Summary residuals = Summarize(r.residual_mm);
+    std::cout << "pivot calibration: " << tool << " in the " << poses.reference_frame
+              << " frame, frames " << RangeText(poses) << " of " << recording << "\n";
+    Row("tip offset (mm, " + poses.tool_frame + " frame)", Text(r.tip_in_tool_mm));
+    Row("pivot point (mm, " + poses.reference_frame + " frame)", Text(r.pivot_in_reference_mm));
+    Row("RMS over inliers (mm)", Fixed(r.rms_mm));
+    Row("residuals median / 95% / max (mm)",
+        Fixed(residuals.median) + " / " + Fixed(residuals.p95) + " / " + Fixed(residuals.max));
+    Row("inliers",
+        std::to_string(r.inlier_count) + " of " + std::to_string(r.usable_count) + " usable poses");
+    Row("skipped (not OK)", std::to_string(r.skipped_count));
+    Row("rotation spread (deg)", Fixed(r.rotation_spread_deg, 1));
+    Row("method", std::string(ostnav::calibration::ToString(r.method)) +
+                      (r.refined ? " + Ceres refinement" : ""));
+    Row("quality", quality + (r.confident() ? "" : ": " + r.quality_reason));
+  }
+  if (!r.confident()) {
+    throw UntrustedResult("pivot: POOR PIVOT, do not use this tip: " + r.quality_reason);
+  }
+  return 0;
+}
+
+// ----------------------------------------------------------------------------------------------
+// axis
+
+int Axis(const std::vector<std::string>& args) {
+  const Arguments a(
+      args, {"--recording", "--tool", "--reference", "--frames", "--tip", "--pivot-recording"},
+      {"--json"});
+  const std::string recording = a.Required("--recording");
+  const std::string tool = a.Required("--tool");
+  const std::optional<std::string> tip_text = a.Get("--tip");
+  const std::optional<std::string> pivot_recording = a.Get("--pivot-recording");
+  if (tip_text.has_value() == pivot_recording.has_value()) {
+    throw UsageError("axis needs exactly one of --tip X,Y,Z and --pivot-recording P.igs.mha");
+  }
+
+  Eigen::Vector3d tip_in_tool;
+  std::string tip_source;
+  if (tip_text) {
+    tip_in_tool = ParseVector3("--tip", *tip_text);
+    tip_source = "--tip";
+  } else {
+    const ToolPoses pivot_poses =
+        ReadToolPoses(*pivot_recording, tool, a.Get("--reference"), std::nullopt);
+    const ostnav::calibration::PivotResult pivot =
+        ostnav::calibration::CalibratePivot(pivot_poses.tool_to_reference);
+    if (!pivot.confident()) {
+      throw RefusedInput(
+          "axis: the pivot recording " + *pivot_recording +
+          " gives a poor pivot, so no tip to sign the axis: " + pivot.quality_reason);
+    }
+    tip_in_tool = pivot.tip_in_tool_mm;
+    tip_source = "pivot calibration of " + *pivot_recording;
+  }
+
+  const ToolPoses poses = ReadToolPoses(recording, tool, a.Get("--reference"), a.Get("--frames"));
+  const ostnav::calibration::AxisResult r =
+      ostnav::calibration::CalibrateAxis(poses.tool_to_reference);
+  const Eigen::Vector3d axis =
+      ostnav::calibration::ShaftTowardsMarkers(r.shaft_in_tool, tip_in_tool);
+  const Eigen::Vector3d axis_in_reference = axis.dot(r.shaft_in_tool) >= 0
+                                                ? r.shaft_in_reference
+                                                : Eigen::Vector3d(-r.shaft_in_reference);
+  const Rigid3 tip_to_tool = ostnav::calibration::TipToToolFromPivotAndAxis(tip_in_tool, axis);
+  const std::string tip_frame = poses.tool_frame + "Tip";
+  const std::string tip_to_tool_name = tip_frame + "To" + poses.tool_frame;
+
+  if (a.Flag("--json")) {
+    Json j;
+    j["recording"] = recording;
+    j["tool"] = tool;
+    j["reference_frame"] = poses.reference_frame;
+    j["frames"] = {poses.range.first, poses.range.last};
+    j["axis"] = JsonVector(axis);
+    j["axis_in_reference"] = JsonVector(axis_in_reference);
+    // Under the issue's fixed key, whatever the tool is called; the full name beside it.
+    j["StylusTipToStylus"] = JsonRowMajor(tip_to_tool);
+    j["tip_to_tool_name"] = tip_to_tool_name;
+    j["tip_offset_mm"] = JsonVector(tip_in_tool);
+    j["tip_source"] = tip_source;
+    j["wobble_rms_deg"] = r.wobble_rms_deg;
+    j["spin_range_deg"] = r.spin_range_deg;
+    j["usable"] = r.usable_count;
+    j["skipped"] = r.skipped_count;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "axis calibration: " << tool << " in the " << poses.reference_frame
+              << " frame, frames " << RangeText(poses) << " of " << recording << "\n";
+    Row("axis (" + poses.tool_frame + " frame, tip to markers)", Text(axis, 5));
+    Row("axis (" + poses.reference_frame + " frame)", Text(axis_in_reference, 5));
+    Row("tip offset (mm, " + poses.tool_frame + " frame)",
+        Text(tip_in_tool) + "  (" + tip_source + ")");
+    RowMajorRows(tip_to_tool_name, tip_to_tool);
+    Row("wobble RMS (deg)", Fixed(r.wobble_rms_deg));
+    Row("spin range (deg)", Fixed(r.spin_range_deg, 1));
+    Row("usable poses", std::to_string(r.usable_count));
+    Row("skipped (not OK)", std::to_string(r.skipped_count));
+  }
+  return 0;
+}
+
+// ----------------------------------------------------------------------------------------------
+// register-points
+
+int RegisterPoints(const std::vector<std::string>& args) {
+  const Arguments a(args, {"--fixed", "--moving", "--targets", "--fle-mm"}, {"--json"});
+  const std::string fixed_path = a.Required("--fixed");
+  const std::string moving_path = a.Required("--moving");
+  std::optional<double> fle_option;
+  if (const auto text = a.Get("--fle-mm")) {
+    fle_option = ParseNumber("--fle-mm", *text);
+    if (*fle_option < 0) throw UsageError("--fle-mm must not be negative");
+  }
+  const ostnav::registration::NamedPoints fixed = ostnav::registration::ReadPointCsv(fixed_path);
+  const ostnav::registration::NamedPoints moving = ostnav::registration::ReadPointCsv(moving_path);
+  std::optional<ostnav::registration::NamedPoints> targets;
+  if (const auto path = a.Get("--targets")) targets = ostnav::registration::ReadPointCsv(*path);
+
+  ostnav::registration::PointPairs pairs;
+  std::string pairing;
+  if (fixed.named() && moving.named()) {
+    pairs = ostnav::registration::PairByName(moving, fixed);
+    pairing = "by name";
+  } else if (!fixed.named() && !moving.named()) {
+    if (fixed.points.size() != moving.points.size()) {
+      throw RefusedInput("register-points: " + fixed_path + " has " +
+                         std::to_string(fixed.points.size()) + " points and " + moving_path +
+                         " has " + std::to_string(moving.points.size()) +
+                         "; unnamed points pair by order, so the counts must match");
+    }
+    pairs.moving = moving.points;
+    pairs.fixed = fixed.points;
+    pairs.names.assign(moving.points.size(), "");
+    pairing = "by order";
+  } else {
+    throw RefusedInput("register-points: " + (fixed.named() ? fixed_path : moving_path) +
+                       " names its points but " + (fixed.named() ? moving_path : fixed_path) +
+                       " does not; give names in both files (paired by name) or in neither "
+                       "(paired by order)");
+  }
+
+  const ostnav::registration::PairedPointResult r =
+      ostnav::registration::RegisterPairedPoints(pairs.moving, pairs.fixed);
+  const int n = static_cast<int>(pairs.fixed.size());
+  const double fle_mm =
+      fle_option ? *fle_option : ostnav::registration::EstimateFleFromFre(n, r.fre_mm);
+  const std::string fle_source = fle_option ? "--fle-mm" : "estimated from FRE";
+  std::vector<double> tre_mm;
+  if (targets) {
+    for (const Eigen::Vector3d& target : targets->points) {
+      tre_mm.push_back(ostnav::registration::PredictTreRms(pairs.fixed, fle_mm, target));
+    }
+  }
+
+  if (a.Flag("--json")) {
+    Json j;
+    j["MovingToFixed"] = JsonRowMajor(r.moving_to_fixed);
+    j["fre_mm"] = r.fre_mm;
+    j["residuals_mm"] = JsonNumbers(r.residuals_mm);
+    j["leave_one_out_mm"] = JsonNumbers(r.leave_one_out_mm);
+    j["names"] = pairs.names;
+    j["pairing"] = pairing;
+    j["fle_mm"] = fle_mm;
+    j["fle_source"] = fle_source;
+    j["tre_predicted_mm"] = JsonNumbers(tre_mm);
+    if (targets) j["target_names"] = targets->names;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "paired-point registration: " << moving_path << " onto " << fixed_path << ", " << n
+              << " pairs " << pairing << "\n";
+    RowMajorRows("MovingToFixed", r.moving_to_fixed);
+    Row("FRE (RMS, mm)", Fixed(r.fre_mm));
+    std::cout << "  " << std::left << std::setw(12) << "point" << std::right << std::setw(14)
+              << "residual mm" << std::setw(18) << "leave-one-out mm"
+              << "\n";
+    for (int i = 0; i < n; ++i) {
+      const std::string name = pairs.names[i].empty() ? "#" + std::to_string(i) : pairs.names[i];
+      const std::string loo =
+          r.leave_one_out_mm.empty() ? std::string("-") : Fixed(r.leave_one_out_mm[i]);
+      std::cout << "  " << std::left << std::setw(12) << name << std::right << std::setw(14)
+                << Fixed(r.residuals_mm[i]) << std::setw(18) << loo << "\n";
+    }
+    Row("FLE (mm)", Fixed(fle_mm) + " (" + fle_source + ")");
+    if (targets) {
+      std::cout << "  " << std::left << std::setw(12) << "target" << std::right << std::setw(24)
+                << "predicted TRE RMS mm"
+                << "\n";
+      for (std::size_t t = 0; t < tre_mm.size(); ++t) {
+        const std::string name = targets->named() ? targets->names[t] : "#" + std::to_string(t);
+        std::cout << "  " << std::left << std::setw(12) << name << std::right << std::setw(24)
+                  << Fixed(tre_mm[t]) << "\n";
+      }
+    }
+  }
+  return 0;
+}
+
+// ----------------------------------------------------------------------------------------------
+// register-surface
+
+Rigid3 ReadInitialPose(const std::string& path) {
+  std::ifstream file(path);
+  if (!file) throw std::runtime_error(path + ": cannot be read");
+  std::stringstream text;
+  text << file.rdbuf();
+  try {
+    return ostnav::FromMatrix(ostnav::ParseRowMajor(text.str()));
+  } catch (const ostnav::GeometryError& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
+int RegisterSurface(const std::vector<std::string>& args) {
+  const Arguments a(args, {"--points", "--surface", "--initial"}, {"--json"});
+  const std::string points_path = a.Required("--points");
+  const std::string surface_path = a.Required("--surface");
+  const Rigid3 initial =
+      a.Get("--initial") ? ReadInitialPose(*a.Get("--initial")) : Rigid3::Identity();
+  const ostnav::registration::NamedPoints points = ostnav::registration::ReadPointCsv(points_path);
+  const ostnav::registration::TriangleMesh mesh =
+      ostnav::registration::LoadTriangleMesh(surface_path);
+  const ostnav::registration::ClosestPointTree tree(mesh);
+  const ostnav::registration::IcpResult r =
+      ostnav::registration::RegisterPointsToSurface(points.points, tree, initial);
+
+  const Summary distances = Summarize(r.distances_mm);
+  if (a.Flag("--json")) {
+    Json j;
+    j["PointsToSurface"] = JsonRowMajor(r.points_to_surface);
+    j["rms_mm"] = r.rms_mm;
+    j["iterations"] = r.iterations;
+    j["converged"] = r.converged;
+    j["stop"] = ostnav::registration::ToString(r.stop);
+    j["message"] = r.message;
+    j["inliers"] = r.inlier_count;
+    j["points"] = points.points.size();
+    j["distances_mm"] = JsonNumbers(r.distances_mm);
+    j["distance_median_mm"] = distances.median;
+    j["distance_p95_mm"] = distances.p95;
+    j["distance_max_mm"] = distances.max;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "surface registration: " << points.points.size() << " points of " << points_path
+              << " onto " << surface_path << " (" << mesh.triangles.size() << " triangles)\n";
+    RowMajorRows("PointsToSurface", r.points_to_surface);
+    Row("RMS over inliers (mm)", Fixed(r.rms_mm));
+    Row("inliers", std::to_string(r.inlier_count) + " of " + std::to_string(points.points.size()));
+    Row("distances median / 95% / max (mm)",
+        Fixed(distances.median) + " / " + Fixed(distances.p95) + " / " + Fixed(distances.max));
+    Row("iterations",
+        std::to_string(r.iterations) + " (" + std::to_string(r.coarse_iterations) + " coarse)");
+    Row("converged", std::string(r.converged ? "yes" : "NO") + ": " + r.message);
+  }
+  if (!r.converged) {
+    throw UntrustedResult("register-surface: ICP DID NOT CONVERGE, do not use this transform: " +
+                          r.message);
+  }
+  return 0;
+}
+
+int Run(const std::string& command, const std::vector<std::string>& args) {
+  static const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands =
+      {{"pivot", Pivot},
+       {"axis", Axis},
+       {"register-points", RegisterPoints},
+       {"register-surface", RegisterSurface}};
+  const auto it = commands.find(command);
+  if (it == commands.end()) throw UsageError("unknown subcommand '" + command + "'");
+  return it->second(args);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + std::min(argc, 2), argv + argc);
+  const std::string command = argc >= 2 ? argv[1] : "";
+  if (command == "--help" || command == "-h") {
+    std::cout << kUsage;
+    return 0;
+  }
+  try {
+    if (command.empty()) throw UsageError("needs a subcommand");
+    return Run(command, args);
+  } catch (const UsageError& e) {
+    std::cerr << "ostnav-calibrate: " << e.what() << "\n" << kUsage;
+    return 1;
+  } catch (const UntrustedResult& e) {
+    std::cerr << "ostnav-calibrate: warning: " << e.what() << "\n";
+    return 2;
+  } catch (const RefusedInput& e) {
+    std::cerr << "ostnav-calibrate: refused: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ostnav-calibrate: error: " << e.what() << "\n";
+    return 1;
+  }
+}
