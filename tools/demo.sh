@@ -28,12 +28,12 @@ if have ostnav-sim-record && have ostnav-calibrate; then
     --seed 1 --truth "$out/pivot-truth.json"
   "$bin/ostnav-calibrate" pivot --recording "$out/pivot.igs.mha" --tool StylusToTracker \
     --reference ReferenceToTracker
-  echo "ground truth: $(cat "$out/pivot-truth.json")"
+  echo "ground truth: $(tr -d ' \n' < "$out/pivot-truth.json" | cut -c1-160)..."
   "$bin/ostnav-sim-record" spin --out "$out/spin.igs.mha" --noise-mm 0.25 --frames 300 --seed 2 \
     --truth "$out/spin-truth.json"
   "$bin/ostnav-calibrate" axis --recording "$out/spin.igs.mha" --tool StylusToTracker \
     --reference ReferenceToTracker --pivot-recording "$out/pivot.igs.mha"
-  echo "ground truth: $(cat "$out/spin-truth.json")"
+  echo "ground truth: $(tr -d ' \n' < "$out/spin-truth.json" | cut -c1-160)..."
   step "3b. The PLUS sweep recording is not a pivot: ostnav refuses a confident tip"
   "$bin/ostnav-calibrate" pivot \
     --recording "$shared/data/plus/TestImages/ReferenceToRASCalibration.igs.mha" \
@@ -42,16 +42,20 @@ else
   echo "(ostnav-calibrate is not built yet)"
 fi
 
-step "4. The simulated Polaris speaking NDI's Combined API over TCP for ${seconds} s"
-if have ostnav-sim; then
-  "$bin/ostnav-sim" ndi --tcp 127.0.0.1:8765 --seconds "$seconds" --truth "$out/truth.igs.mha" &
+step "4. The NDI driver tracking the simulated Polaris over TCP (Combined API, BX replies) for ${seconds} s"
+if have ostnav-sim && have ostnav-ndi; then
+  "$bin/ostnav-sim" ndi --tcp 127.0.0.1:8765 --seconds $((seconds + 5)) \
+    --truth "$out/truth.igs.mha" > "$out/sim.log" 2>&1 &
   sim_pid=$!
   trap 'kill $sim_pid 2>/dev/null || true' EXIT INT TERM
+  sleep 1
+  "$bin/ostnav-ndi" track --config "$root/configs/demo.json" --seconds "$seconds"
+  kill -INT $sim_pid 2>/dev/null || true
   wait $sim_pid || true
   trap - EXIT INT TERM
-  echo "ground truth written to $out/truth.igs.mha"
+  echo "the simulator's ground truth is in $out/truth.igs.mha ($("$bin/ostnav-seq" info "$out/truth.igs.mha" | head -1))"
 else
-  echo "(ostnav-sim is not built yet)"
+  echo "(ostnav-sim or ostnav-ndi is not built yet)"
 fi
 
 printf '\ndemo: outputs in %s\n' "$out"
