@@ -435,7 +435,7 @@ TEST(NdiTracker, RetriesWithBackoffWhileNoDeviceAnswers) {
   EXPECT_TRUE(log.frames().empty());
 }
 
-TEST(NdiTracker, RefusesAToolWithoutARom) {
+TEST(NdiTracker, RefusesAToolWhoseJsonGeometryCannotBeRead) {
   ToolConfig tool;
   tool.name = "Pointer";
   tool.geometry = "/nonexistent/pointer.json";

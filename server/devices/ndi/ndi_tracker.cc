@@ -5,6 +5,8 @@
 #include "core/tcp.h"
 #include "ndi/bx_reply.h"
 #include "ndi/port_handle_replies.h"
+#include "ndi/rom_writer.h"
+#include "ndi/tool_geometry_json.h"
 #include "ndi/tx_reply.h"
 #include "ndi/version_replies.h"
 #include "server/devices/ndi/serial_port.h"
@@ -35,6 +37,24 @@ std::span<const std::uint8_t> Bytes(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
 }
 
+// A tool defined by our JSON geometry is uploaded as a .rom built from it. Parsing the built
+// image back gives the geometry exactly as the device holds it (float32) for the PHINF check.
+ndi::RomFile RomFromJsonGeometry(const ToolConfig& tool) {
+  std::string source = tool.geometry->string();
+  try {
+    const ndi::ToolGeometry geometry = ndi::LoadToolGeometryJson(*tool.geometry);
+    source += " (as .rom)";
+    return ndi::ParseRom(ndi::BuildRom(geometry), source);
+  } catch (const std::exception& e) {
+    // Unreadable, malformed or unusable geometry is a configuration error of this tool.
+    std::string message = "tool '";
+    message += tool.name;
+    message += "': ";
+    message += e.what();
+    throw std::invalid_argument(message);
+  }
+}
+
 }  // namespace
 
 double NdiTracker::FrameRateHz(NdiModel model) {
@@ -51,15 +71,16 @@ double NdiTracker::FrameRateHz(NdiModel model) {
 std::vector<NdiToolDefinition> NdiTracker::LoadTools(const std::vector<ToolConfig>& tools) {
   std::vector<NdiToolDefinition> loaded;
   for (const ToolConfig& tool : tools) {
-    if (!tool.rom) {
+    if (tool.rom) {
+      loaded.push_back({tool.name, ndi::LoadRomFile(*tool.rom)});
+    } else if (tool.geometry) {
+      loaded.push_back({tool.name, RomFromJsonGeometry(tool)});
+    } else {
       std::string message = "tool '";
       message += tool.name;
-      message +=
-          "': the NDI driver uploads tool definitions as .rom files; this tool has only a "
-          "JSON geometry, give it a \"rom\"";
+      message += "': neither a \"rom\" nor a \"geometry\"";
       throw std::invalid_argument(message);
     }
-    loaded.push_back({tool.name, ndi::LoadRomFile(*tool.rom)});
   }
   return loaded;
 }

@@ -1,7 +1,8 @@
 #pragma once
 // The NDI Polaris/Vega tracker driver (Combined API): brings the device up, loads the tools'
-// .rom definitions, polls BX (or TX) on its own thread at the device's rate and delivers, for
-// every frame, one measurement per tool to a callback.
+// .rom definitions (built from our JSON geometry for tools that have no .rom), polls BX (or TX) on
+// its own thread at the device's rate and delivers, for every frame, one measurement per tool to a
+// callback.
 //
 //   NdiTracker tracker(device_config, NdiTracker::ToolsFromConfig(set, "Tracker"),
 //                      [&](const std::vector<NdiToolMeasurement>& frame) { ... });
@@ -92,9 +93,10 @@ struct NdiTrackerTiming {
 
 class NdiTracker {
  public:
-  // Loads every tool's .rom (throws ndi::ToolDefinitionError naming the file). A tool with only
-  // a JSON geometry cannot be uploaded to a device (there is no .rom writer yet): throws
-  // std::invalid_argument naming the tool.
+  // Loads every tool's .rom (throws ndi::ToolDefinitionError naming the file), or builds one
+  // from its JSON geometry (ndi/rom_writer.h). A JSON geometry that cannot be read, is not
+  // usable or does not fit a .rom, and a tool with neither, throw std::invalid_argument naming
+  // the tool and the reason.
   static std::vector<NdiToolDefinition> LoadTools(const std::vector<ToolConfig>& tools);
 
   // The tools of `set` attached to the device named `device`.
