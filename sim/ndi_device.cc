@@ -75,6 +75,30 @@ bool SameTool(const ndi::ToolGeometry& uploaded, const ndi::ToolGeometry& tool) 
   return true;
 }
 
+constexpr int kVolumeCount = 1;  // each simulated model has one measurement volume
+constexpr std::string_view kSelectedVolume = "Param.Tracking.Selected Volume";
+
+// A volume number as SET and VSEL take it (decimal, or 0x-prefixed hex for SET), when it is one
+// of the model's volumes; nullopt otherwise.
+std::optional<int> ParseVolume(std::string_view text) {
+  int base = 10;
+  if (text.size() > 2 && text[0] == '0' && (text[1] == 'x' || text[1] == 'X')) {
+    text.remove_prefix(2);
+    base = 16;
+  }
+  if (text.empty() || text.size() > 4) return std::nullopt;
+  int value = 0;
+  for (const char c : text) {
+    const bool digit = std::isdigit(static_cast<unsigned char>(c));
+    if (!digit && !(base == 16 && std::isxdigit(static_cast<unsigned char>(c)))) {
+      return std::nullopt;
+    }
+    value = value * base + (digit ? c - '0' : std::toupper(c) - 'A' + 10);
+  }
+  if (value < 1 || value > kVolumeCount) return std::nullopt;
+  return value;
+}
+
 }  // namespace
 
 NdiDevice::NdiDevice(Scenario scenario) : scenario_(std::move(scenario)) {
@@ -138,6 +162,7 @@ std::string NdiDevice::Dispatch(const std::string& name, const std::string& para
       return Error(DeviceError::kParameterOutOfRange);
     ResetHandles();
     comm_ = CommSettings{};
+    selected_volume_ = 1;
     counter_zero_s_ = MeasurementTime(MeasurementIndexAt(t));
     return ndi::FormatAsciiReply("RESET");
   }
@@ -179,12 +204,14 @@ std::string NdiDevice::Dispatch(const std::string& name, const std::string& para
   if (name == "APIREV") {
     return ndi::EncodeApiRevReply({'G', model.name == "vega" ? 3 : 1, 4});
   }
-  if (name == "GETINFO" || name == "GET" || name == "SET") {
-    return Error(DeviceError::kUserParameterDoesNotExist);  // no user parameters simulated
+  if (name == "GETINFO" || name == "GET" || name == "SET") return UserParameter(name, params);
+  if (name == "VSEL") {
+    const std::optional<int> volume = ParseVolume(params);
+    if (!volume) return Error(DeviceError::kUnableToSelectVolume);
+    selected_volume_ = *volume;
+    ++volumes_selected_;
+    return Okay();
   }
-  if (name == "VSEL")
-    return params.size() == 1 && params[0] == '1' ? Okay()
-                                                  : Error(DeviceError::kUnableToSelectVolume);
   if (name == "BEEP") {
     if (params.size() != 1 || params[0] < '1' || params[0] > '9') {
       return Error(DeviceError::kParameterOutOfRange);
@@ -252,6 +279,29 @@ std::string NdiDevice::Dispatch(const std::string& name, const std::string& para
   if (name == "TX") return Tracking(false, params, t);
   if (name == "BX") return Tracking(true, params, t);
   return Error(DeviceError::kInvalidCommand);
+}
+
+std::string NdiDevice::UserParameter(const std::string& name, const std::string& params) {
+  // GETINFO describes parameters; none is described here, so it stays ERROR34 (the ndicapi
+  // probe then falls back to VER, as with older firmware).
+  if (name == "GETINFO") return Error(DeviceError::kUserParameterDoesNotExist);
+  if (name == "GET") {
+    if (params != kSelectedVolume) return Error(DeviceError::kUserParameterDoesNotExist);
+    std::string reply(kSelectedVolume);
+    reply += "=";
+    reply += std::to_string(selected_volume_);
+    return ndi::FormatAsciiReply(reply);
+  }
+  const std::size_t equals = params.find('=');
+  if (equals == std::string::npos) return Error(DeviceError::kInvalidCommand);
+  if (std::string_view(params).substr(0, equals) != kSelectedVolume) {
+    return Error(DeviceError::kUserParameterDoesNotExist);
+  }
+  const std::optional<int> volume = ParseVolume(std::string_view(params).substr(equals + 1));
+  if (!volume) return Error(DeviceError::kValueOutOfRange);
+  selected_volume_ = *volume;
+  ++volumes_selected_;
+  return Okay();
 }
 
 std::string NdiDevice::Pvwr(const std::string& params) {
@@ -411,6 +461,10 @@ std::string NdiDevice::Tracking(bool binary, const std::string& params, double t
     }
     const std::size_t index = *port.tool_index;
     const SimulatedTool& tool = scenario_.tools[index];
+    if (tool.DisabledAt(measured_at)) {
+      reply.handles.push_back(ndi::DisabledRecord(handle));
+      continue;
+    }
     if (tool.HiddenAt(measured_at)) {
       reply.handles.push_back(ndi::MissingRecord(handle, port_status, frame));
       continue;

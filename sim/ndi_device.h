@@ -4,7 +4,8 @@
 // sections 1, 2, 5, 9). It knows nothing about transports; sim/ndi_server.h carries it over a
 // pty or TCP. Time is passed in (seconds of scenario time), so tests are deterministic.
 //
-// Commands: INIT, RESET, COMM, VER (0-5), APIREV, GETINFO (always ERROR34: no user parameters),
+// Commands: INIT, RESET, COMM, VER (0-5), APIREV, GETINFO (always ERROR34), GET and SET of
+// Param.Tracking.Selected Volume (the only user parameter simulated; others ERROR34), VSEL,
 // BEEP, SFLIST 00-02, PHRQ, PVWR, PINIT, PENA, PDIS, PHF, PHSR 00-04, PHINF, TSTART [80], TSTOP,
 // TX and BX (reply options 0001, 0800, 1000; 0002/0004/0008 get ERROR33). Every form is accepted
 // (NAME:params+CRC, NAME params, bare NAME), case-insensitively. Mode rules as the guide: TX/BX
@@ -15,8 +16,12 @@
 // PINIT (which parses the uploaded .rom: ERROR40 when its signature or checksum is bad), enabled
 // by PENA. At PINIT the definition is matched to a scenario tool by part number, else by marker
 // geometry; an unmatched definition tracks as MISSING. Only enabled handles are tracked;
-// initialised ones that are not enabled are listed as DISABLED. INIT and RESET release every
-// handle (a simulator choice: the guide does not say) and return to Setup.
+// initialised ones that are not enabled are listed as DISABLED, and so is an enabled handle whose
+// scenario tool is in a "disabled" interval. INIT and RESET release every handle (a simulator
+// choice: the guide does not say) and return to Setup.
+//
+// Volumes: each model simulates one measurement volume, number 1. SET of the selected volume
+// outside 1..1 answers ERROR36 (value out of range), VSEL outside it ERROR24; RESET selects 1.
 //
 // Frame counter: counts at max(60 Hz, model rate) from construction; RESET and TSTART 80 zero
 // it. Measurements happen on the model's rate grid, so a 20 Hz Vicra's frame numbers are 3
@@ -73,6 +78,8 @@ class NdiDevice {
   int comm_count() const { return comm_count_; }  // COMM commands accepted
   const std::map<std::uint8_t, PortHandle>& handles() const { return handles_; }
   const Scenario& scenario() const { return scenario_; }
+  int selected_volume() const { return selected_volume_; }    // by SET or VSEL; 1 by default
+  int volumes_selected() const { return volumes_selected_; }  // SET/VSEL of a volume accepted
 
   // The measurement grid: measurement k happens at scenario time k / rate.
   std::int64_t MeasurementIndexAt(double t_s) const;
@@ -92,6 +99,7 @@ class NdiDevice {
   std::string Phinf(const std::string& params);
   std::string Pinit(const std::string& params);
   std::string Pvwr(const std::string& params);
+  std::string UserParameter(const std::string& name, const std::string& params);
   void ResetHandles();
   std::string InjectFaults(std::string reply, bool binary);
 
@@ -99,6 +107,8 @@ class NdiDevice {
   NdiMode mode_ = NdiMode::kSetup;
   CommSettings comm_;
   int comm_count_ = 0;
+  int selected_volume_ = 1;
+  int volumes_selected_ = 0;
   std::map<std::uint8_t, PortHandle> handles_;
   double counter_zero_s_ = 0;  // scenario time at which the frame counter was zero
   double counter_rate_hz_ = 60;

@@ -87,6 +87,16 @@ NdiMode NdiServer::mode() const {
   return device_->mode();
 }
 
+int NdiServer::selected_volume() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return device_->selected_volume();
+}
+
+int NdiServer::volumes_selected() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return device_->volumes_selected();
+}
+
 bool NdiServer::InClosedInterval(double t) const {
   return scenario_.faults.close && scenario_.faults.close->Contains(t);
 }

@@ -62,6 +62,8 @@ class NdiServer {
   // The device's COMM settings and mode, read under the server's lock.
   CommSettings comm() const;
   NdiMode mode() const;
+  int selected_volume() const;   // the device's measurement volume (SET or VSEL), 1 by default
+  int volumes_selected() const;  // SET/VSEL of a volume the device accepted
 
  private:
   void Serve();

@@ -21,6 +21,13 @@ bool SimulatedTool::HiddenAt(double t) const {
   return false;
 }
 
+bool SimulatedTool::DisabledAt(double t) const {
+  for (const TimeInterval& interval : disabled) {
+    if (interval.Contains(t)) return true;
+  }
+  return false;
+}
+
 Rigid3 Scenario::ToolToTracker(std::size_t index, double t) const {
   return tracker_to_room.inverse() * tools.at(index).motion->ToolToTracker(t);
 }
@@ -124,6 +131,18 @@ std::filesystem::path FindDefinition(const ConfigNode& node, std::string_view ke
                        ") or in the NDI tool definitions (" + shared.string() + ")");
 }
 
+// An optional list of [start_s, end_s) intervals (empty when the key is absent).
+std::vector<TimeInterval> Intervals(const ConfigNode& node, const char* key) {
+  std::vector<TimeInterval> intervals;
+  if (!node.Has(key)) return intervals;
+  for (const ConfigNode& interval : node.Required<std::vector<ConfigNode>>(key)) {
+    const std::vector<double> se = interval.As<std::vector<double>>();
+    if (se.size() != 2 || !(se[0] < se[1])) interval.Fail("expected [start_s, end_s], start < end");
+    intervals.push_back({se[0], se[1]});
+  }
+  return intervals;
+}
+
 SimulatedTool ParseTool(const ConfigNode& node) {
   SimulatedTool tool;
   tool.name = node.Required<std::string>("name", NotEmpty());
@@ -138,14 +157,8 @@ SimulatedTool ParseTool(const ConfigNode& node) {
     node.FailAt(key, e.what());
   }
   tool.motion = ParseMotion(node.Required<ConfigNode>("motion"));
-  if (node.Has("dropouts")) {
-    for (const ConfigNode& interval : node.Required<std::vector<ConfigNode>>("dropouts")) {
-      const std::vector<double> se = interval.As<std::vector<double>>();
-      if (se.size() != 2 || !(se[0] < se[1]))
-        interval.Fail("expected [start_s, end_s], start < end");
-      tool.dropouts.push_back({se[0], se[1]});
-    }
-  }
+  tool.dropouts = Intervals(node, "dropouts");
+  tool.disabled = Intervals(node, "disabled");
   node.RejectUnknownKeys();
   return tool;
 }

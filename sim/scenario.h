@@ -13,7 +13,8 @@
 //     "tools": [{"name": "Stylus",               names the truth transform StylusToTracker
 //                "rom": "8700340.rom",           or "geometry": "stylus.json" (one of the two)
 //                "motion": {"type": "static", "pose": {...}},
-//                "dropouts": [[2.0, 3.5]]}],     optional: [start_s, end_s) hidden intervals
+//                "dropouts": [[2.0, 3.5]],       optional: [start_s, end_s) hidden intervals
+//                "disabled": [[1.0, 2.0]]}],     optional: intervals its handle reports DISABLED
 //     "faults": {"bad_crc_fraction": 0.1,        optional, of TX/BX replies
 //                "truncated_fraction": 0.05,     optional, of TX/BX replies
 //                "stall": {"at_s": 5, "seconds": 2},
@@ -60,8 +61,10 @@ struct SimulatedTool {
   ndi::ToolGeometry geometry;
   std::shared_ptr<const Motion> motion;  // ToolToRoom over scenario time
   std::vector<TimeInterval> dropouts;    // line of sight lost (reported MISSING)
+  std::vector<TimeInterval> disabled;    // the device reports its enabled handle DISABLED
 
   bool HiddenAt(double t) const;
+  bool DisabledAt(double t) const;
 };
 
 // Faults of the link, applied by the device (replies) and the server (stall, close).

@@ -156,6 +156,38 @@ TEST(NdiDevice, AnswersErrorsAndKeepsServing) {
   EXPECT_GE(device.errors(), 14);
 }
 
+// The device error code of a reply, or -1 when it is not ERRORxx.
+int DeviceErrorCode(const std::string& reply) {
+  const auto decoded = ndi::DecodeAsciiReply(reply);
+  if (decoded.ok() || decoded.error().kind != ndi::DecodeError::Kind::kDeviceError) return -1;
+  return decoded.error().device_code;
+}
+
+TEST(NdiDevice, SelectsTheMeasurementVolumeBySetOrVsel) {
+  NdiDevice device(DefaultScenario());
+  Client c{device};
+  EXPECT_EQ(c.Send("INIT"), kOkay);
+  EXPECT_EQ(device.selected_volume(), 1);
+  EXPECT_EQ(ndi::DecodeAsciiReply(c.Send("GET", "Param.Tracking.Selected Volume"))->text,
+            "Param.Tracking.Selected Volume=1");
+  // The one volume of the model, in decimal and in 0x hex (API p.125).
+  EXPECT_EQ(c.Send("SET", "Param.Tracking.Selected Volume=1"), kOkay);
+  EXPECT_EQ(c.Send("SET", "Param.Tracking.Selected Volume=0x1"), kOkay);
+  EXPECT_EQ(device.volumes_selected(), 2);
+  // Out of range: ERROR36 from SET, ERROR24 from the deprecated VSEL; nothing changes.
+  EXPECT_EQ(DeviceErrorCode(c.Send("SET", "Param.Tracking.Selected Volume=2")), 0x36);
+  EXPECT_EQ(DeviceErrorCode(c.Send("SET", "Param.Tracking.Selected Volume=0")), 0x36);
+  EXPECT_EQ(DeviceErrorCode(c.Send("VSEL", "2")), 0x24);
+  EXPECT_EQ(DeviceErrorCode(c.Send("VSEL", "")), 0x24);
+  EXPECT_EQ(c.Send("VSEL", "1"), kOkay);
+  EXPECT_EQ(device.volumes_selected(), 3);
+  EXPECT_EQ(device.selected_volume(), 1);
+  // Other parameters do not exist here; GETINFO describes none (ERROR34).
+  EXPECT_EQ(DeviceErrorCode(c.Send("SET", "Param.Tracking.Illuminator Rate=2")), 0x34);
+  EXPECT_EQ(DeviceErrorCode(c.Send("GET", "Param.Tracking.Sensitivity")), 0x34);
+  EXPECT_EQ(DeviceErrorCode(c.Send("GETINFO", "Param.Tracking.Available Volumes")), 0x34);
+}
+
 TEST(NdiDevice, RejectsACorruptToolDefinitionWithError40) {
   NdiDevice device(DefaultScenario());
   Client c{device};
