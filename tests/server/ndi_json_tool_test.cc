@@ -5,6 +5,8 @@
 // number) and reports the identity the built .rom holds.
 #include "server/devices/ndi/ndi_tracker.h"
 
+#include "tests/server/ndi_test_support.h"
+
 #include "core/atomic_file.h"
 #include "core/logging.h"
 #include "ndi/tool_geometry_json.h"
@@ -55,51 +57,7 @@ sim::Scenario PointerScenario(const std::filesystem::path& pointer_json) {
   return sim::ParseScenario(json, std::filesystem::path(OSTNAV_SOURCE_DIR) / "test.json");
 }
 
-NdiTrackerTiming FastTiming() {
-  NdiTrackerTiming timing;
-  timing.command_timeout_s = 0.5;
-  timing.poll_timeout_s = 0.2;
-  timing.reset_timeout_s = 0.2;
-  timing.tcp_connect_timeout_s = 0.3;
-  timing.backoff_initial_s = 0.05;
-  timing.backoff_max_s = 0.4;
-  return timing;
-}
-
 // Collects every frame the driver delivers; the test waits on it with a bound.
-class FrameLog {
- public:
-  NdiFrameCallback Callback() {
-    return [this](const std::vector<NdiToolMeasurement>& frame) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      frames_.push_back(frame);
-      cv_.notify_all();
-    };
-  }
-  bool WaitForFrames(std::size_t n, double timeout_s) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_for(lock, std::chrono::duration<double>(timeout_s),
-                        [&] { return frames_.size() >= n; });
-  }
-  std::vector<std::vector<NdiToolMeasurement>> frames() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frames_;
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::vector<std::vector<NdiToolMeasurement>> frames_;
-};
-
-const NdiToolMeasurement& Tool(const std::vector<NdiToolMeasurement>& frame,
-                               const std::string& name) {
-  for (const NdiToolMeasurement& m : frame) {
-    if (m.tool_name == name) return m;
-  }
-  throw std::runtime_error("no measurement for " + name);
-}
-
 TEST(NdiJsonTool, LoadToolsBuildsARomWithTheJsonMarkers) {
   const std::filesystem::path path = WritePointerJson();
   ToolConfig tool;
@@ -160,7 +118,7 @@ TEST(NdiJsonTool, AJsonToolTracksOnTheSimulatedVegaOverTcp) {
   NdiTracker tracker(config, NdiTracker::LoadTools({reference, pointer}), log.Callback(),
                      FastTiming());
   tracker.Start();
-  ASSERT_TRUE(log.WaitForFrames(20, 5.0));
+  ASSERT_TRUE(log.WaitFor(CountFrames(20), 5.0));
   tracker.Stop();
   const auto frames = log.frames();
 

@@ -4,10 +4,12 @@
 // with a stale OK pose. Helpers are copied from ndi_tracker_test.cc (kept separate on purpose).
 #include "core/logging.h"
 #include "server/devices/ndi/ndi_tracker.h"
+
 #include "sim/ndi_device.h"
 #include "sim/ndi_server.h"
 #include "sim/scenario.h"
 #include "sim/tracker_model.h"
+#include "tests/server/ndi_test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -42,23 +44,6 @@ sim::Scenario MakeScenario(const std::string& json) {
   return sim::ParseScenario(json, std::filesystem::path(OSTNAV_SOURCE_DIR) / "test.json");
 }
 
-std::vector<NdiToolDefinition> RealTools() {
-  const std::filesystem::path dir = sim::NdiToolDefinitionsDir();
-  return {{"Reference", ndi::LoadRomFile(dir / "8700339.rom")},
-          {"Stylus", ndi::LoadRomFile(dir / "8700340.rom")}};
-}
-
-NdiTrackerTiming FastTiming() {
-  NdiTrackerTiming timing;
-  timing.command_timeout_s = 0.5;
-  timing.poll_timeout_s = 0.2;
-  timing.reset_timeout_s = 0.2;
-  timing.tcp_connect_timeout_s = 0.3;
-  timing.backoff_initial_s = 0.05;
-  timing.backoff_max_s = 0.4;
-  return timing;
-}
-
 NdiDeviceConfig TcpConfig(int port) {
   NdiDeviceConfig config;
   config.model = NdiModel::kVega;
@@ -72,47 +57,6 @@ sim::NdiServerOptions TcpOptions() {
   options.transport = sim::NdiTransport::kTcp;
   options.port = 0;  // a free port
   return options;
-}
-
-using Frames = std::vector<std::vector<NdiToolMeasurement>>;
-
-// Collects every frame the driver delivers; tests wait on it with a bound.
-class FrameLog {
- public:
-  NdiFrameCallback Callback() {
-    return [this](const std::vector<NdiToolMeasurement>& frame) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      frames_.push_back(frame);
-      cv_.notify_all();
-    };
-  }
-  template <typename Predicate>
-  bool WaitFor(Predicate done, double timeout_s) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_for(lock, std::chrono::duration<double>(timeout_s),
-                        [&] { return done(frames_); });
-  }
-  Frames frames() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frames_;
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  Frames frames_;
-};
-
-auto CountFrames(std::size_t n) {
-  return [n](const Frames& frames) { return frames.size() >= n; };
-}
-
-const NdiToolMeasurement& Tool(const std::vector<NdiToolMeasurement>& frame,
-                               const std::string& name) {
-  for (const NdiToolMeasurement& m : frame) {
-    if (m.tool_name == name) return m;
-  }
-  throw std::runtime_error("no measurement for " + name);
 }
 
 TEST(NdiTrackerStatus, SelectsTheConfiguredVolumeAndRefusesOneTheDeviceLacks) {

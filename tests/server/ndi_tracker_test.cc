@@ -3,6 +3,8 @@
 // out-of-volume tools, fault injection, and a connection lost and restored.
 #include "server/devices/ndi/ndi_tracker.h"
 
+#include "tests/server/ndi_test_support.h"
+
 #include "core/logging.h"
 #include "core/tcp.h"
 #include "server/devices/ndi/frame_clock.h"
@@ -57,23 +59,6 @@ sim::Scenario MakeScenario(const std::string& json) {
   return sim::ParseScenario(json, std::filesystem::path(OSTNAV_SOURCE_DIR) / "test.json");
 }
 
-std::vector<NdiToolDefinition> RealTools() {
-  const std::filesystem::path dir = sim::NdiToolDefinitionsDir();
-  return {{"Reference", ndi::LoadRomFile(dir / "8700339.rom")},
-          {"Stylus", ndi::LoadRomFile(dir / "8700340.rom")}};
-}
-
-NdiTrackerTiming FastTiming() {
-  NdiTrackerTiming timing;
-  timing.command_timeout_s = 0.5;
-  timing.poll_timeout_s = 0.2;
-  timing.reset_timeout_s = 0.2;
-  timing.tcp_connect_timeout_s = 0.3;
-  timing.backoff_initial_s = 0.05;
-  timing.backoff_max_s = 0.4;
-  return timing;
-}
-
 NdiDeviceConfig SerialConfig(const std::string& path, NdiModel model = NdiModel::kVicra) {
   NdiDeviceConfig config;
   config.model = model;
@@ -92,48 +77,6 @@ NdiDeviceConfig TcpConfig(int port, NdiModel model) {
   config.transport = NdiTransport::kTcp;
   config.tcp = NdiTcpConfig{"127.0.0.1", port};
   return config;
-}
-
-// Collects every frame the driver delivers; tests wait on it with a bound.
-class FrameLog {
- public:
-  NdiFrameCallback Callback() {
-    return [this](const std::vector<NdiToolMeasurement>& frame) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      frames_.push_back(frame);
-      cv_.notify_all();
-    };
-  }
-  // Waits (at most timeout_s) until `done(frames)` holds; returns whether it did.
-  template <typename Predicate>
-  bool WaitFor(Predicate done, double timeout_s) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return cv_.wait_for(lock, std::chrono::duration<double>(timeout_s),
-                        [&] { return done(frames_); });
-  }
-  std::vector<std::vector<NdiToolMeasurement>> frames() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frames_;
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::vector<std::vector<NdiToolMeasurement>> frames_;
-};
-
-using Frames = std::vector<std::vector<NdiToolMeasurement>>;
-
-auto CountFrames(std::size_t n) {
-  return [n](const Frames& frames) { return frames.size() >= n; };
-}
-
-const NdiToolMeasurement& Tool(const std::vector<NdiToolMeasurement>& frame,
-                               const std::string& name) {
-  for (const NdiToolMeasurement& m : frame) {
-    if (m.tool_name == name) return m;
-  }
-  throw std::runtime_error("no measurement for " + name);
 }
 
 // Every OK pose within the noise of the truth: 0.25 mm RMS per marker on a 4-marker tool gives
