@@ -1,5 +1,7 @@
 #include "ndi/rom_file.h"
 
+#include "ndi/rom_layout.h"
+
 #include "core/atomic_file.h"
 #include "ndi/port_handle_replies.h"
 #include "ndi/text_fields.h"
@@ -11,25 +13,7 @@
 namespace ostnav::ndi {
 namespace {
 
-// Offsets in the 752-byte image (shared/ref/ndi-combined-api.md §8).
-constexpr std::size_t kChecksumOffset = 4;
-constexpr std::size_t kChecksumStart = 6;
-constexpr std::size_t kSubtypeOffset = 12;
-constexpr std::size_t kMainTypeOffset = 15;
-constexpr std::size_t kRevisionOffset = 16;
-constexpr std::size_t kSerialOffset = 20;
-constexpr std::size_t kMaxAngleOffset = 24;
-constexpr std::size_t kMarkerCountOffset = 28;
-constexpr std::size_t kMinimumMarkersOffset = 32;
-constexpr std::size_t kMaxErrorOffset = 36;
-constexpr std::size_t kPositionsOffset = 72;
-constexpr std::size_t kNormalsOffset = 312;
-constexpr std::size_t kManufacturerOffset = 580;
-constexpr std::size_t kManufacturerLength = 12;
-constexpr std::size_t kPartNumberOffset = 592;
-constexpr std::size_t kPartNumberLength = 20;
-constexpr std::size_t kMarkerTypeOffset = 655;
-constexpr std::size_t kMaxMarkers = 20;
+using namespace rom_layout;  // the field offsets (ndi/rom_layout.h)
 
 std::uint16_t U16(std::span<const std::uint8_t> b, std::size_t at) {
   return static_cast<std::uint16_t>(b[at] | (b[at + 1] << 8));

@@ -1,6 +1,7 @@
 #include "ndi/rom_writer.h"
 
 #include "ndi/rom_file.h"
+#include "ndi/rom_layout.h"
 
 #include <bit>
 #include <cmath>
@@ -9,31 +10,7 @@
 namespace ostnav::ndi {
 namespace {
 
-// Offsets in the 752-byte image (shared/ref/ndi-combined-api.md §8).
-constexpr std::size_t kChecksumOffset = 4;
-constexpr std::size_t kAlwaysOneOffset = 8;
-constexpr std::size_t kSubtypeOffset = 12;
-constexpr std::size_t kMainTypeOffset = 15;
-constexpr std::size_t kRevisionOffset = 16;
-constexpr std::size_t kSerialOffset = 20;
-constexpr std::size_t kMaxAngleOffset = 24;
-constexpr std::size_t kMarkerCountOffset = 28;
-constexpr std::size_t kMinimumMarkersOffset = 32;
-constexpr std::size_t kMaxErrorOffset = 36;
-constexpr std::size_t kUnknownFloatOffset = 64;  // 10.0 in NDI's files
-constexpr std::size_t kPositionsOffset = 72;
-constexpr std::size_t kNormalsOffset = 312;
-constexpr std::size_t kLedsOffset = 572;  // tracking LED and LEDs 1-3
-constexpr std::size_t kPortDiodeOffset = 576;
-constexpr std::size_t kManufacturerOffset = 580;
-constexpr std::size_t kManufacturerLength = 12;
-constexpr std::size_t kPartNumberOffset = 592;
-constexpr std::size_t kPartNumberLength = 20;
-constexpr std::size_t kUnknownByteOffset = 612;  // 9 in NDI's files
-constexpr std::size_t kFaceNumbersOffset = 613;
-constexpr std::size_t kGroupNumbersOffset = 633;
-constexpr std::size_t kMarkerTypeOffset = 655;
-constexpr std::size_t kMaxMarkers = 20;
+using namespace rom_layout;  // the field offsets (ndi/rom_layout.h)
 constexpr std::uint8_t kPassiveSphere880nm = 41;
 constexpr std::uint8_t kNoLed = 31;
 constexpr std::uint8_t kNoPortDiode = 8;
