@@ -33,12 +33,14 @@ find_package(Threads REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d features2d aruco)
 find_package(apriltag REQUIRED)
 find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral
-  IOGeometry IOPLY IOXML IOLegacy)
+  FiltersModeling FiltersSources IOGeometry IOPLY IOXML IOLegacy IOImage ImagingCore
+  ImagingGeneral ImagingMorphological ImagingStatistics)
 find_package(glfw3 3.3 REQUIRED)
 find_package(OpenGL REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+find_package(tinyxml2 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 
@@ -47,7 +49,7 @@ set(OSTNAV_ROOT ${PROJECT_SOURCE_DIR})
 set(OSTNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "shared/ (reference data)")
 
 # Layers, bottom first. A layer folder without sources yet (work in progress) is skipped.
-set(OSTNAV_LAYERS core registration calibration ndi igtl server sim)
+set(OSTNAV_LAYERS core registration calibration ndi igtl preop server sim hmd_client)
 foreach(layer IN LISTS OSTNAV_LAYERS)
   file(GLOB_RECURSE layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
   if(layer_sources)
