@@ -49,7 +49,7 @@ set(OSTNAV_ROOT ${PROJECT_SOURCE_DIR})
 set(OSTNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "shared/ (reference data)")
 
 # Layers, bottom first. A layer folder without sources yet (work in progress) is skipped.
-set(OSTNAV_LAYERS core registration calibration ndi igtl preop server sim hmd_client)
+set(OSTNAV_LAYERS core registration calibration ndi igtl preop verify server sim hmd_client)
 foreach(layer IN LISTS OSTNAV_LAYERS)
   file(GLOB_RECURSE layer_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${layer}/*.cc)
   if(layer_sources)

@@ -42,6 +42,9 @@ if(TARGET ostnav_igtl)
     target_link_libraries(igtl_tests PRIVATE ${OPENIGTLINK_LIBRARY})
   endif()
 endif()
+if(TARGET ostnav_verify)
+  ostnav_layer_tests(verify ostnav_verify nlohmann_json::nlohmann_json)
+endif()
 if(TARGET ostnav_server)
   # Driver tests talk to the simulator over real ptys and sockets, so they link it (tests may;
   # the libraries never do).
