@@ -5,6 +5,10 @@
 // and the iterations, averaged over the 10 cases cycled through. For reference, the Cramer-Rao
 // bound of this surface for 950 inliers with 0.25 mm noise is 0.055 deg RMS rotation and
 // 0.033 mm RMS at the surface centroid (sigma^2 (J^T J)^-1 of the point-to-plane Jacobian).
+// Measured 2026-12-13 on the shared 2-core machine at load 15-25 (wall time there is 3x the CPU
+// time; compare CPU): BM_IcpPointToPlaneTukey/150 8.2 ms CPU (before the bounded searches, the
+// surface cells and the adaptive gathering reach: 11.2 ms), 9.7 iterations, 0.054 deg /
+// 0.029 mm. The tree with its surface cells builds in about 120 ms CPU (before: 56 ms).
 #include "registration/closest_point.h"
 #include "registration/icp.h"
 #include "tests/support/test_surfaces.h"

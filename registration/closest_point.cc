@@ -19,6 +19,22 @@ constexpr int kStackSize = 64;
 // Added to the gathering radius: far above the rounding error of the distances (1e-13 mm).
 constexpr double kRoundingMarginMm = 1e-6;
 
+// Surface cells. The cube side in mean edge lengths and the margin in cube sides: on the
+// 200k-triangle head (edges about 1.1 mm) cubes of 2.2 mm with 0.37 mm margins, about 6 cubes per
+// triangle, certify the queries of ICP's inliers (0.25 mm noise) from one list
+// (bench/icp_bench.cc). Cubes grow where a mesh would list more than kMaxCellsPerTriangle per
+// triangle (e.g. a few huge triangles).
+constexpr double kCellEdges = 2.0;
+constexpr double kCellMarginFraction = 1.0 / 6;
+constexpr double kMaxCellsPerTriangle = 12;
+constexpr int kCellBits = 21;  // cube coordinates per axis in [0, 2^21), packed into one key
+constexpr double kCellLimit = static_cast<double>(1 << kCellBits);
+
+std::uint64_t CellKey(double i, double j, double k) {
+  return (static_cast<std::uint64_t>(i) << (2 * kCellBits)) |
+         (static_cast<std::uint64_t>(j) << kCellBits) | static_cast<std::uint64_t>(k);
+}
+
 PointOnTriangle ClosestPointOnSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
                                       const Eigen::Vector3d& b, TriangleRegion edge,
                                       TriangleRegion at_a, TriangleRegion at_b) {
@@ -142,11 +158,129 @@ ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
 
   triangles_.resize(static_cast<size_t>(n));
   tree_position_.resize(static_cast<size_t>(n));
+  spheres_.resize(static_cast<size_t>(n));
+  std::vector<Eigen::Vector3d> lower(static_cast<size_t>(n)), upper(static_cast<size_t>(n));
+  double edge_sum = 0;
   for (int i = 0; i < n; ++i) {
-    triangles_[static_cast<size_t>(i)] =
+    const Triangle& t = triangles_[static_cast<size_t>(i)] =
         unordered[static_cast<size_t>(order[static_cast<size_t>(i)])];
     tree_position_[static_cast<size_t>(order[static_cast<size_t>(i)])] = i;
+    lower[static_cast<size_t>(i)] = t.a.cwiseMin(t.b).cwiseMin(t.c);
+    upper[static_cast<size_t>(i)] = t.a.cwiseMax(t.b).cwiseMax(t.c);
+    edge_sum += (t.b - t.a).norm() + (t.c - t.b).norm() + (t.a - t.c).norm();
+    // The ball about the float centre that holds the corners, rounded outwards.
+    const Eigen::Vector3f center = ((t.a + t.b + t.c) / 3.0).cast<float>();
+    const Eigen::Vector3d c = center.cast<double>();
+    const double radius =
+        std::max({(t.a - c).norm(), (t.b - c).norm(), (t.c - c).norm()}) * (1 + 1e-12) + 1e-9;
+    Sphere& sphere = spheres_[static_cast<size_t>(i)];
+    for (int k = 0; k < 3; ++k) sphere.center[k] = center[k];
+    sphere.radius = static_cast<float>(radius);
+    if (sphere.radius < radius) {
+      sphere.radius = std::nextafter(sphere.radius, std::numeric_limits<float>::infinity());
+    }
   }
+  BuildCells(lower, upper, edge_sum / (3.0 * n));
+}
+
+size_t ClosestPointTree::CellSlotOf(std::uint64_t key) const {
+  const size_t mask = cell_slots_.size() - 1;
+  size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+  while (cell_slots_[slot].count != 0 && cell_slots_[slot].key != key) slot = (slot + 1) & mask;
+  return slot;
+}
+
+void ClosestPointTree::BuildCells(const std::vector<Eigen::Vector3d>& lower,
+                                  const std::vector<Eigen::Vector3d>& upper, double mean_edge_mm) {
+  const size_t n = lower.size();
+  Eigen::Vector3d mesh_lower = lower[0], mesh_upper = upper[0];
+  for (size_t t = 0; t < n; ++t) {
+    mesh_lower = mesh_lower.cwiseMin(lower[t]);
+    mesh_upper = mesh_upper.cwiseMax(upper[t]);
+  }
+  const double extent = (mesh_upper - mesh_lower).maxCoeff();
+  // Never more cubes along an axis than the key holds (with room for the margins), never zero.
+  cell_mm_ = std::max({kCellEdges * mean_edge_mm, 4 * extent / kCellLimit, 1e-6});
+  // The cubes each triangle is listed in along axis k: those its box grown by the margin meets
+  // (a little more, so that rounding cannot leave one out).
+  auto range = [&](size_t t, int k, double& first, double& last) {
+    const double slack = cell_margin_mm_ + kRoundingMarginMm;
+    first = std::floor((lower[t][k] - slack - cell_origin_[k]) / cell_mm_);
+    last = std::floor((upper[t][k] + slack - cell_origin_[k]) / cell_mm_);
+  };
+  for (;;) {
+    cell_margin_mm_ = kCellMarginFraction * cell_mm_;
+    cell_origin_ = mesh_lower - Eigen::Vector3d::Constant(cell_mm_ + cell_margin_mm_);
+    double listed = 0;
+    for (size_t t = 0; t < n; ++t) {
+      double cubes = 1;
+      for (int k = 0; k < 3; ++k) {
+        double first = 0, last = 0;
+        range(t, k, first, last);
+        cubes *= last - first + 1;
+      }
+      listed += cubes;
+    }
+    if (listed <= kMaxCellsPerTriangle * static_cast<double>(n) + 64) break;
+    cell_mm_ *= 1.5;
+  }
+  auto for_each_cube = [&](size_t t, auto&& visit) {
+    double first[3], last[3];
+    for (int k = 0; k < 3; ++k) range(t, k, first[k], last[k]);
+    for (double i = first[0]; i <= last[0]; ++i) {
+      for (double j = first[1]; j <= last[1]; ++j) {
+        for (double k = first[2]; k <= last[2]; ++k) visit(CellKey(i, j, k));
+      }
+    }
+  };
+  // Count the triangles of each cube (growing the table to stay at most half full), then lay the
+  // lists out one after the other, each in tree order.
+  cell_slots_.assign(1024, CellSlot{});
+  size_t used = 0, listed = 0;
+  for (size_t t = 0; t < n; ++t) {
+    for_each_cube(t, [&](std::uint64_t key) {
+      CellSlot& slot = cell_slots_[CellSlotOf(key)];
+      if (slot.count == 0) {
+        slot.key = key;
+        ++used;
+      }
+      ++slot.count;
+      ++listed;
+      if (2 * used > cell_slots_.size()) {
+        std::vector<CellSlot> old(2 * cell_slots_.size(), CellSlot{});
+        old.swap(cell_slots_);
+        for (const CellSlot& s : old) {
+          if (s.count != 0) cell_slots_[CellSlotOf(s.key)] = s;
+        }
+      }
+    });
+  }
+  int begin = 0;
+  for (CellSlot& slot : cell_slots_) {
+    slot.begin = begin;
+    begin += slot.count;
+  }
+  cell_triangles_.resize(listed);
+  std::vector<int> filled(cell_slots_.size(), 0);
+  for (size_t t = 0; t < n; ++t) {
+    for_each_cube(t, [&](std::uint64_t key) {
+      const size_t slot = CellSlotOf(key);
+      cell_triangles_[static_cast<size_t>(cell_slots_[slot].begin + filled[slot]++)] =
+          static_cast<int>(t);
+    });
+  }
+}
+
+const ClosestPointTree::CellSlot* ClosestPointTree::FindCell(const Eigen::Vector3d& p,
+                                                             Eigen::Vector3d& cell_lower) const {
+  double index[3];
+  for (int k = 0; k < 3; ++k) {
+    index[k] = std::floor((p[k] - cell_origin_[k]) / cell_mm_);
+    if (!(index[k] >= 0 && index[k] < kCellLimit)) return nullptr;
+    cell_lower[k] = cell_origin_[k] + index[k] * cell_mm_;
+  }
+  const CellSlot& slot = cell_slots_[CellSlotOf(CellKey(index[0], index[1], index[2]))];
+  return slot.count != 0 ? &slot : nullptr;
 }
 
 // Builds the subtree over order[begin, end), reordering `order` so that every leaf's triangles
@@ -214,13 +348,24 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_tr
                  : -1;
   double best_d2 = 0;
   Eigen::Vector3d best_point;
-  Search(query, best, best_d2, best_point, nullptr);
+  Search(query, std::numeric_limits<double>::infinity(), best, best_d2, best_point, nullptr);
   return Answer(best, best_d2, best_point);
 }
 
 SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, Neighbourhood& neighbourhood,
                                        double gather_reach_mm) const {
+  return ClosestWithin(query, std::numeric_limits<double>::infinity(), neighbourhood,
+                       gather_reach_mm);
+}
+
+SurfacePoint ClosestPointTree::ClosestWithin(const Eigen::Vector3d& query, double max_distance_mm,
+                                             Neighbourhood& neighbourhood,
+                                             double gather_reach_mm) const {
   if (!query.allFinite()) throw RefusedInput("closest point: the query point is not finite");
+  if (std::isnan(max_distance_mm)) {
+    throw RefusedInput("closest point: the maximum distance is not a number");
+  }
+  const double max_d2 = max_distance_mm > 0 ? max_distance_mm * max_distance_mm : 0.0;
   if (neighbourhood.tree_ != this) neighbourhood = Neighbourhood{};
   int best = -1;
   double best_d2 = std::numeric_limits<double>::infinity();
@@ -241,26 +386,36 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, Neighbourho
         best_point = point;
       }
     }
-    return Answer(best, best_d2, best_point);
+    return best_d2 <= max_d2 ? Answer(best, best_d2, best_point) : Nothing();
   }
   best = neighbourhood.count_ > 0 ? neighbourhood.triangles_[0] : -1;
-  neighbourhood.tree_ = this;
-  neighbourhood.center_ = query;
   if (gather_reach_mm > 0) {
     // One search that also keeps every triangle within the gathering margin of the nearest
     // (boxes and planes are lower bounds of the distance, so pruning by them loses none), a
     // little wider than needed so that rounding in the distances cannot matter.
     Gathering gathering;
     gathering.margin = 2 * gather_reach_mm + kRoundingMarginMm;
-    Search(query, best, best_d2, best_point, &gathering);
+    Search(query, max_d2, best, best_d2, best_point, &gathering);
+    if (best < 0 || best_d2 > max_d2) return Nothing();
+    neighbourhood.tree_ = this;
+    neighbourhood.center_ = query;
     Gather(gathering, best, best_d2, gather_reach_mm, neighbourhood);
   } else {
-    Search(query, best, best_d2, best_point, nullptr);
+    Search(query, max_d2, best, best_d2, best_point, nullptr);
+    if (best < 0 || best_d2 > max_d2) return Nothing();
+    neighbourhood.tree_ = this;
+    neighbourhood.center_ = query;
     neighbourhood.reach_mm_ = -1;
     neighbourhood.count_ = 1;
     neighbourhood.triangles_[0] = best;
   }
   return Answer(best, best_d2, best_point);
+}
+
+SurfacePoint ClosestPointTree::Nothing() {
+  SurfacePoint nothing;
+  nothing.distance_mm = std::numeric_limits<double>::infinity();
+  return nothing;
 }
 
 void ClosestPointTree::Prefetch(const Neighbourhood& neighbourhood) const {
@@ -292,22 +447,30 @@ SurfacePoint ClosestPointTree::Answer(int best, double best_d2,
   return result;
 }
 
-void ClosestPointTree::Search(const Eigen::Vector3d& query, int& best, double& best_d2,
-                              Eigen::Vector3d& best_point, Gathering* gathering) const {
-  best_d2 = std::numeric_limits<double>::infinity();
+void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, int& best,
+                              double& best_d2, Eigen::Vector3d& best_point,
+                              Gathering* gathering) const {
+  // Until a triangle is found, the ceiling is the largest distance asked for, a little wider so
+  // that rounding cannot lose a triangle at exactly that distance (the caller checks max_d2).
+  const double ceiling = std::sqrt(max_d2) + kRoundingMarginMm;
+  best_d2 = ceiling * ceiling;
   best_point = Eigen::Vector3d::Zero();
   // Boxes and triangles no nearer than `bound2` cannot matter: farther than the best so far or,
   // when gathering, farther than the best so far plus the gathering margin.
-  double bound2 = best_d2;
+  double bound = gathering != nullptr ? ceiling + gathering->margin : ceiling;
+  double bound2 = bound * bound;
   auto tighten = [&] {
-    if (gathering == nullptr) {
-      bound2 = best_d2;
-    } else {
-      const double bound = std::sqrt(best_d2) + gathering->margin;
-      bound2 = bound * bound;
-    }
+    bound = std::sqrt(best_d2) + (gathering != nullptr ? gathering->margin : 0.0);
+    bound2 = gathering != nullptr ? bound * bound : best_d2;
   };
   auto test_triangle = [&](int i) {
+    // The triangle's ball first: it is read from a compact array, the triangle only if needed.
+    const Sphere& sphere = spheres_[static_cast<size_t>(i)];
+    const double dx = query.x() - sphere.center[0];
+    const double dy = query.y() - sphere.center[1];
+    const double dz = query.z() - sphere.center[2];
+    const double reach = sphere.radius + bound;
+    if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
     const Triangle& t = triangles_[static_cast<size_t>(i)];
     // The distance to the triangle's plane is a lower bound: most triangles of a leaf end here.
     const double plane = t.normal.dot(query - t.a);
@@ -322,10 +485,34 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, int& best, double& b
       tighten();
     }
   };
-  if (best >= 0) {
-    const int hint = best;
-    best = -1;
-    test_triangle(hint);
+  const int hint = best;
+  best = -1;
+  if (hint >= 0) test_triangle(hint);
+
+  // The query's surface cube: if the search ball stays inside the cube grown by the margin, every
+  // triangle that could matter was on its list.
+  Eigen::Vector3d cell_lower;
+  if (const CellSlot* cell = FindCell(query, cell_lower)) {
+    for (int k = cell->begin; k < cell->begin + cell->count; ++k) {
+      const int i = cell_triangles_[static_cast<size_t>(k)];
+      if (i != hint) test_triangle(i);
+    }
+    const double radius = bound + kRoundingMarginMm;
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) {
+      inside = inside && query[k] - radius >= cell_lower[k] - cell_margin_mm_ &&
+               query[k] + radius <= cell_lower[k] + cell_mm_ + cell_margin_mm_;
+    }
+    if (inside) {
+      if (best < 0) best_d2 = std::numeric_limits<double>::infinity();
+      return;
+    }
+    // Not certified: the tree search, with the bound found so far; it finds the gathered
+    // triangles again.
+    if (gathering != nullptr) {
+      gathering->count = 0;
+      gathering->overflow = false;
+    }
   }
 
   // Depth-first, nearer child first; a subtree whose box is no nearer than the bound cannot hold
@@ -366,6 +553,7 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, int& best, double& b
     }
     if (d2[far] < bound2 && node.children[far].count > 0) test_leaf(node.children[far]);
   }
+  if (best < 0) best_d2 = std::numeric_limits<double>::infinity();
 }
 
 void ClosestPointTree::Gathering::Add(double d2, int triangle, double bound2) {

@@ -3,7 +3,9 @@
 // at the vertices), with the triangle it lies on and that triangle's normal.
 //
 // ClosestPointTree is built once over the triangles of a mesh (an axis-aligned bounding-box tree,
-// median split, a few triangles per leaf) and then answers many queries; a query may pass a hint
+// median split, a few triangles per leaf, and surface cells: a hashed grid of cubes near the
+// surface, each listing the triangles near it, which answer queries near the surface from one
+// list without descending the tree) and then answers many queries; a query may pass a hint
 // (the triangle found for a nearby point, e.g. the same point in the previous ICP iteration),
 // whose distance bounds the search from the start, or a Neighbourhood gathered around an earlier
 // query, which answers later queries close by without searching the tree, still exactly. The
@@ -90,6 +92,11 @@ class ClosestPointTree {
   // reach of at most `gather_reach_mm` (less where more than kCapacity triangles are that near).
   SurfacePoint Closest(const Eigen::Vector3d& query, Neighbourhood& neighbourhood,
                        double gather_reach_mm) const;
+  // The same, when the surface is within `max_distance_mm` of `query`; otherwise nothing (triangle
+  // -1, distance infinite), found without searching farther, and `neighbourhood` is left as it was.
+  // ICP ignores points beyond its gate: an outlier 20 mm off the skin costs as much as one on it.
+  SurfacePoint ClosestWithin(const Eigen::Vector3d& query, double max_distance_mm,
+                             Neighbourhood& neighbourhood, double gather_reach_mm) const;
 
   // Asks the memory system for the triangles of `neighbourhood` ahead of a Closest() with it (ICP
   // calls it for the next point while it answers this one): the queries wait mostly on memory.
@@ -111,6 +118,12 @@ class ClosestPointTree {
   struct Node {
     Child children[2];
   };
+  // A ball around each triangle (float, radius rounded outwards): the distance to its centre
+  // less the radius bounds the distance from below, read before the triangle itself.
+  struct Sphere {
+    float center[3];
+    float radius;
+  };
   struct Triangle {          // in tree order, so a leaf's triangles are contiguous in memory
     Eigen::Vector3d normal;  // unit, zero if degenerate: |normal.(p - a)| bounds the distance
     Eigen::Vector3d a, b, c;
@@ -128,16 +141,36 @@ class ClosestPointTree {
     bool overflow = false;
     void Add(double d2, int triangle, double bound2);
   };
-  // Tree search for the nearest triangle (tree order) and its squared distance; `best` in: a
-  // hint (tree order) or -1. With `gathering`, also keeps the triangles near the nearest.
-  void Search(const Eigen::Vector3d& query, int& best, double& best_d2, Eigen::Vector3d& best_point,
-              Gathering* gathering) const;
+  // Tree search for the nearest triangle (tree order) and its squared distance, among those
+  // nearer than sqrt(max_d2) (none: best -1, best_d2 infinite); `best` in: a hint (tree order) or
+  // -1. With `gathering`, also keeps the triangles near the nearest.
+  void Search(const Eigen::Vector3d& query, double max_d2, int& best, double& best_d2,
+              Eigen::Vector3d& best_point, Gathering* gathering) const;
   // Squared distance from `query` to triangle i (tree order), and the closest point on it.
   double SquaredDistance(const Eigen::Vector3d& query, int i, Eigen::Vector3d& point) const;
   // `neighbourhood` (center and tree already set) from a gathering search's triangles.
   void Gather(Gathering& gathering, int best, double best_d2, double reach_mm,
               Neighbourhood& neighbourhood) const;
   SurfacePoint Answer(int best, double best_d2, const Eigen::Vector3d& best_point) const;
+  static SurfacePoint Nothing();  // no triangle within the distance asked for
+
+  // Surface cells: space cut into cubes of side cell_mm_ (cube (i, j, k) spans cell_origin_ +
+  // [i, i + 1) cell_mm_ along x, and so on); a cube that the surface comes near lists every
+  // triangle whose bounding box comes within cell_margin_mm_ of it. Every triangle that meets a
+  // ball lying inside a cube grown by the margin is then on that cube's list: a query whose search
+  // ball (the nearest distance found, plus any gathering margin) stays inside is answered from the
+  // list alone, exactly. Near the skin, where ICP asks, that is one hash lookup and a few triangle
+  // tests instead of a descent from the root.
+  struct CellSlot {  // open addressing; count 0: empty
+    std::uint64_t key = 0;
+    int begin = 0;
+    int count = 0;
+  };
+  void BuildCells(const std::vector<Eigen::Vector3d>& lower,
+                  const std::vector<Eigen::Vector3d>& upper, double mean_edge_mm);
+  // The cube holding `p` and its lower corner, or nullptr if no triangle is listed there.
+  const CellSlot* FindCell(const Eigen::Vector3d& p, Eigen::Vector3d& cell_lower) const;
+  size_t CellSlotOf(std::uint64_t key) const;
 
   Child Build(std::vector<int>& order, std::vector<Eigen::Vector3d>& centroids, int begin, int end,
               const std::vector<Triangle>& unordered);
@@ -147,6 +180,13 @@ class ClosestPointTree {
   std::vector<Triangle> triangles_;       // tree order
   std::vector<int> tree_position_;        // mesh triangle index -> tree order
   std::vector<Eigen::Vector3d> normals_;  // by mesh triangle index
+  std::vector<Sphere> spheres_;           // tree order
+
+  double cell_mm_ = 1;
+  double cell_margin_mm_ = 0;
+  Eigen::Vector3d cell_origin_ = Eigen::Vector3d::Zero();
+  std::vector<CellSlot> cell_slots_;  // a power of two of them, at most half full
+  std::vector<int> cell_triangles_;   // tree order, grouped by cube
 };
 
 }  // namespace ostnav::registration

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -261,17 +262,22 @@ std::vector<size_t> SpatialOrder(const std::vector<Eigen::Vector3d>& points) {
   return order;
 }
 
-// In the fine phase the points settle by hundredths of a millimetre per iteration: a point that
-// moved less than this since its previous query gathers the triangles around it (a
-// ClosestPointTree::Neighbourhood), which then answer its next queries exactly without a tree
-// search, while it stays within this distance. The gathering search prunes at the distance plus
-// twice this, so a smaller reach is a cheaper search: measured 0.25 mm 14 ms, 0.1 mm 8.5 ms,
-// 0.05 mm the same (bench/icp_bench.cc). In the coarse phase the points still move by millimetres.
-constexpr double kGatherReachMm = 0.1;
+// In the fine phase the points settle: each step is about a quarter of the one before (or less).
+// A point that moved by m since its previous query therefore gathers the triangles around it (a
+// ClosestPointTree::Neighbourhood) with a reach of m / 2, which then answers its next queries
+// exactly without a tree search while the later steps add up to less than that. The gathering
+// search prunes at the distance plus twice the reach, so a wider reach costs more: it is kept
+// within [kMinGatherReachMm, kMaxGatherReachMm]. A point asked for the first time, or in the coarse
+// phase (steps of millimetres), does not gather.
+constexpr double kGatherFraction = 0.5;
+constexpr double kMinGatherReachMm = 0.02;
+constexpr double kMaxGatherReachMm = 0.25;
 
+// `gate`: points farther from the surface are of no use to the iteration (their weight is zero),
+// so their closest points are not searched for (distance infinite); infinity at the final pose.
 void FindMatches(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& order,
                  const ClosestPointTree& surface, const Rigid3& points_to_surface, bool fine,
-                 std::vector<ClosestPointTree::Neighbourhood>& neighbourhoods,
+                 double gate, std::vector<ClosestPointTree::Neighbourhood>& neighbourhoods,
                  std::vector<Match>& matches) {
   const ClosestPointTree::Neighbourhood* previous = nullptr;  // of the point before in `order`
   for (size_t k = 0; k < order.size(); ++k) {
@@ -283,9 +289,10 @@ void FindMatches(const std::vector<Eigen::Vector3d>& points, const std::vector<s
     // A point asked for the first time starts from its spatial neighbour's triangles: a hint a
     // few millimetres away is far better than none.
     if (!match.queried && previous != nullptr) neighbourhoods[i] = *previous;
-    const bool gather =
-        fine && (!match.queried || (x - match.x).squaredNorm() < kGatherReachMm * kGatherReachMm);
-    const SurfacePoint closest = surface.Closest(x, neighbourhoods[i], gather ? kGatherReachMm : 0);
+    const double reach = fine && match.queried ? std::clamp(kGatherFraction * (x - match.x).norm(),
+                                                            kMinGatherReachMm, kMaxGatherReachMm)
+                                               : 0.0;
+    const SurfacePoint closest = surface.ClosestWithin(x, gate, neighbourhoods[i], reach);
     previous = &neighbourhoods[i];
     match.x = x;
     match.queried = true;
@@ -348,7 +355,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   constexpr double kCoarseToleranceFactor = 10;
 
   for (int iteration = 0; iteration < options.max_iterations && !finished; ++iteration) {
-    FindMatches(points, order, surface, points_to_surface, !coarse, neighbourhoods, matches);
+    FindMatches(points, order, surface, points_to_surface, !coarse, gate, neighbourhoods, matches);
     if (coarse || options.kernel == RobustKernel::kNone) {
       WeightTrimmed(matches, gate, options);
     } else {
@@ -399,7 +406,8 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   // The final pose, with the distances and inliers recomputed there for every point.
   result.points_to_surface = points_to_surface;
   set_active(false);
-  FindMatches(points, order, surface, points_to_surface, true, neighbourhoods, matches);
+  FindMatches(points, order, surface, points_to_surface, true,
+              std::numeric_limits<double>::infinity(), neighbourhoods, matches);
   if (options.kernel == RobustKernel::kNone || coarse) {
     WeightTrimmed(matches, gate, options);
   } else {

@@ -163,6 +163,66 @@ TEST_F(ClosestPointTreeTest, NeighbourhoodAnswersAgreeWithBruteForce) {
   EXPECT_NEAR(tree.Closest(q, foreign, 1.0).distance_mm, BruteForceDistance(mesh, q), 1e-9);
 }
 
+// A search bounded by a maximum distance (ICP's gate) finds the exact closest point when the
+// surface is that near and nothing otherwise, leaving the neighbourhood as it was: against brute
+// force, for queries near the skin and far from it, with limits on both sides of the distance.
+TEST_F(ClosestPointTreeTest, BoundedSearchAgreesWithBruteForce) {
+  const TriangleMesh& mesh = *mesh_;
+  const ClosestPointTree tree(mesh);
+  std::mt19937 rng(11);
+  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 1000, rng);
+  std::normal_distribution<double> off(0, 1);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const double sigma = i % 4 == 0 ? 8.0 : 0.3;  // a quarter like outliers, the rest like inliers
+    queries[i] += sigma * Eigen::Vector3d(off(rng), off(rng), off(rng));
+  }
+  std::uniform_real_distribution<double> factor(0.5, 1.5);
+  int found = 0, nothing = 0;
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const Eigen::Vector3d& p = queries[i];
+    const double expected = BruteForceDistance(mesh, p);
+    const double max_distance = factor(rng) * expected;
+    ClosestPointTree::Neighbourhood neighbourhood;
+    const SurfacePoint gathered = tree.Closest(p, neighbourhood, 0.1);  // sets a hint
+    ASSERT_NEAR(gathered.distance_mm, expected, 1e-9);
+    const Eigen::Vector3d moved = p + Eigen::Vector3d(0.3, -0.2, 0.1);  // beyond the reach
+    const double expected_moved = BruteForceDistance(mesh, moved);
+    const SurfacePoint bounded = tree.ClosestWithin(moved, max_distance, neighbourhood, 0.1);
+    if (expected_moved <= max_distance) {
+      ++found;
+      ASSERT_NEAR(bounded.distance_mm, expected_moved, 1e-9) << "query " << i;
+      ASSERT_GE(bounded.triangle, 0);
+      EXPECT_LT((neighbourhood.center() - moved).norm(), 1e-12);  // gathered anew there
+    } else {
+      ++nothing;
+      ASSERT_EQ(bounded.triangle, -1)
+          << "query " << i << ": " << bounded.distance_mm << " > " << max_distance;
+      ASSERT_TRUE(std::isinf(bounded.distance_mm));
+      EXPECT_LT((neighbourhood.center() - p).norm(), 1e-12);  // left as it was
+    }
+    // Without a neighbourhood, through the certified path and with an infinite limit as well.
+    ClosestPointTree::Neighbourhood fresh;
+    const double limit = factor(rng) * expected;
+    const SurfacePoint plain = tree.ClosestWithin(p, limit, fresh, 0);
+    if (expected <= limit) {
+      ASSERT_NEAR(plain.distance_mm, expected, 1e-9);
+    } else {
+      ASSERT_EQ(plain.triangle, -1);
+    }
+    ASSERT_NEAR(
+        tree.ClosestWithin(p, std::numeric_limits<double>::infinity(), fresh, 0.05).distance_mm,
+        expected, 1e-9);
+    ASSERT_NEAR(tree.ClosestWithin(p + Eigen::Vector3d(0.01, 0, 0), 1e9, fresh, 0).distance_mm,
+                BruteForceDistance(mesh, p + Eigen::Vector3d(0.01, 0, 0)), 1e-9);
+  }
+  // Both outcomes occur often.
+  EXPECT_GT(found, 200);
+  EXPECT_GT(nothing, 200);
+  ClosestPointTree::Neighbourhood neighbourhood;
+  EXPECT_THROW(tree.ClosestWithin(Eigen::Vector3d::Zero(), std::nan(""), neighbourhood, 0),
+               RefusedInput);
+}
+
 TEST(ClosestPointTreeRefusalTest, RefusesEmptyOrInvalidMeshesAndNonFiniteQueries) {
   EXPECT_THROW(ClosestPointTree(TriangleMesh{}), RefusedInput);
   TriangleMesh bad = MakeFlatSquare(10, 2);
