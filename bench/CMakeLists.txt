@@ -14,7 +14,8 @@ foreach(entry
     "paired_point|ostnav_registration"
     "icp|ostnav_registration"
     "ndi_parse|ostnav_ndi"
-    "igtl_codec|ostnav_igtl")
+    "igtl_codec|ostnav_igtl"
+    "preop|ostnav_preop")
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 library)

@@ -19,3 +19,5 @@ ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_regi
 ostnav_program(ostnav-sim-record sim_record_main.cc ostnav_sim ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-sim sim_main.cc ostnav_sim ostnav_ndi ostnav_core)
 ostnav_program(ostnav-ndi ndi_main.cc ostnav_server ostnav_core)
+ostnav_program(ostnav-preop preop_main.cc ostnav_preop ostnav_registration ostnav_core
+  nlohmann_json::nlohmann_json)
