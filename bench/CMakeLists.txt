@@ -15,7 +15,10 @@ foreach(entry
     "icp|ostnav_registration"
     "ndi_parse|ostnav_ndi"
     "igtl_codec|ostnav_igtl"
-    "preop|ostnav_preop")
+    "preop|ostnav_preop"
+    "igtl_server|ostnav_server"
+    "hmd_render|ostnav_hmd_client"
+    "camera|ostnav_server")
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 library)
@@ -26,4 +29,8 @@ endforeach()
 # The ICP benchmark runs on the synthetic head of tests/support/.
 if(TARGET icp_bench)
   target_link_libraries(icp_bench PRIVATE ostnav_test_support)
+endif()
+# The camera benchmark renders its frames with the simulated camera.
+if(TARGET camera_bench)
+  target_link_libraries(camera_bench PRIVATE ostnav_sim)
 endif()

@@ -4,5 +4,11 @@
 file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(ostnav_server ${sources})
 target_link_libraries(ostnav_server
-  PUBLIC ostnav_core ostnav_ndi
-  PRIVATE PkgConfig::LIBUSB Threads::Threads)
+  PUBLIC ostnav_core ostnav_igtl ostnav_ndi ostnav_calibration
+  PRIVATE PkgConfig::LIBUSB Threads::Threads nlohmann_json::nlohmann_json)
+# AprilTag cameras (devices/camera/): the apriltag library for detection, OpenCV for the lens
+# model and PnP.
+target_link_libraries(ostnav_server PRIVATE apriltag::apriltag opencv_core opencv_imgproc
+  opencv_calib3d)
+# PlusServer-style XML commands (commands/).
+target_link_libraries(ostnav_server PRIVATE tinyxml2::tinyxml2)

@@ -4,5 +4,8 @@ file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 add_library(ostnav_sim ${sources})
 target_link_libraries(ostnav_sim PUBLIC ostnav_core ostnav_registration ostnav_ndi
   PRIVATE Threads::Threads)
+# Simulated cameras: the apriltag library's own tag bitmaps, OpenCV's lens model.
+target_link_libraries(ostnav_sim PRIVATE apriltag::apriltag opencv_core opencv_imgproc
+  opencv_calib3d)
 # The scenario finds the real NDI .rom files in the shared folder beside the checkout.
 target_compile_definitions(ostnav_sim PRIVATE OSTNAV_SIM_SHARED_DIR="${OSTNAV_SHARED_DIR}")

@@ -63,15 +63,40 @@ if(TARGET ostnav_server)
   # Driver tests talk to the simulator over real ptys and sockets, so they link it (tests may;
   # the libraries never do).
   ostnav_layer_tests(server ostnav_server ostnav_sim)
+  # The tracking server tests start the simulator as a child process, as the demo does.
+  if(TARGET ostnav-sim)
+    add_dependencies(server_tests ostnav-sim)
+  endif()
+  # The capture tests check the server's pivot against the offline ostnav-calibrate program.
+  if(TARGET ostnav-calibrate)
+    add_dependencies(server_tests ostnav-calibrate)
+  endif()
+  # The OpenIGTLink server's tests use libopenigtlink as an independent client (test-only).
+  if(TARGET server_tests)
+    find_path(OPENIGTLINK_INCLUDE_DIR igtlMessageBase.h PATH_SUFFIXES openigtlink REQUIRED)
+    find_library(OPENIGTLINK_LIBRARY OpenIGTLink PATHS /usr/lib REQUIRED)
+    target_include_directories(server_tests SYSTEM PRIVATE ${OPENIGTLINK_INCLUDE_DIR})
+    target_link_libraries(server_tests PRIVATE ${OPENIGTLINK_LIBRARY})
+  endif()
 endif()
 if(TARGET ostnav_sim)
   ostnav_layer_tests(sim ostnav_sim)
+endif()
+if(TARGET ostnav_hmd_client)
+  ostnav_layer_tests(hmd_client ostnav_hmd_client)
+  # The program test runs ostnav-hmd as a real process.
+  if(TARGET hmd_client_tests AND TARGET ostnav-hmd)
+    add_dependencies(hmd_client_tests ostnav-hmd)
+  endif()
 endif()
 # The command-line programs, run as real processes from bin/ on files the tests write.
 if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_support)
   ostnav_layer_tests(tools ostnav_core ostnav_registration ostnav_test_support
     nlohmann_json::nlohmann_json)
   add_dependencies(tools_tests ostnav-calibrate ostnav-sim-record)
+  if(TARGET ostnav-verify)
+    add_dependencies(tools_tests ostnav-verify)
+  endif()
 endif()
 
 # libFuzzer target for the ndi/ decoders, only in a clang build configured with OSTNAV_FUZZ=ON

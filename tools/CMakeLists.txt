@@ -19,5 +19,12 @@ ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_regi
 ostnav_program(ostnav-sim-record sim_record_main.cc ostnav_sim ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-sim sim_main.cc ostnav_sim ostnav_ndi ostnav_core)
 ostnav_program(ostnav-ndi ndi_main.cc ostnav_server ostnav_core)
+ostnav_program(ostnav-server server_main.cc ostnav_server ostnav_core)
+ostnav_program(ostnav-listen listen_main.cc ostnav_igtl ostnav_core)
+ostnav_program(ostnav-hmd hmd_main.cc ostnav_hmd_client ostnav_core)
 ostnav_program(ostnav-preop preop_main.cc ostnav_preop ostnav_registration ostnav_core
+  nlohmann_json::nlohmann_json)
+ostnav_program(ostnav-tags tags_main.cc ostnav_server ostnav_core opencv_imgcodecs
+  nlohmann_json::nlohmann_json)
+ostnav_program(ostnav-verify verify_main.cc ostnav_verify ostnav_sim ostnav_preop ostnav_core
   nlohmann_json::nlohmann_json)
