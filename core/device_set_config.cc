@@ -298,6 +298,66 @@ RecordingConfig ReadRecording(const ConfigNode& node, const std::vector<Transfor
   return recording;
 }
 
+// One transform name, of the form <From>To<To> with two different frames.
+TransformName ReadTransformName(const ConfigNode& node) {
+  const std::string text = node.As<std::string>();
+  std::optional<TransformName> name;
+  try {
+    name = TransformName::Parse(text);
+  } catch (const TransformNameError& e) {
+    node.Fail(std::string(e.what()) + " (a transform name is like VcsToHMD)");
+  }
+  if (name->from() == name->to()) {
+    node.Fail(Quote(text) + " maps the frame " + name->from() + " to itself");
+  }
+  return *name;
+}
+
+HmdCompensationConfig ReadHmd(const ConfigNode& node, const DeviceSetConfig& config) {
+  HmdCompensationConfig hmd;
+  auto read_tool = [&](std::string_view key) {
+    const std::string name = node.Required<std::string>(key, NotEmpty());
+    if (config.FindTool(name) == nullptr) {
+      std::string known;
+      for (const ToolConfig& tool : config.tools) {
+        known += known.empty() ? "" : ", ";
+        known += Quote(tool.name);
+      }
+      node.FailAt(key, "no tool is named " + Quote(name) +
+                           " (tools: " + (known.empty() ? std::string("none") : known) + ")");
+    }
+    return name;
+  };
+  hmd.hmd_tool = read_tool("hmd_tool");
+  hmd.patient_tool = read_tool("patient_tool");
+  if (hmd.hmd_tool == hmd.patient_tool) {
+    node.FailAt("patient_tool", "is the HMD tool too: B2 needs two different tools");
+  }
+  hmd.display_calibration = ReadTransformName(node.Child("display_calibration"));
+  if (hmd.display_calibration.to() != hmd.hmd_tool) {
+    node.FailAt("display_calibration", Quote(hmd.display_calibration.ToString()) +
+                                           " must end in the HMD tool's frame: expected <Vcs>To" +
+                                           hmd.hmd_tool);
+  }
+  hmd.model_registration = ReadTransformName(node.Child("model_registration"));
+  if (hmd.model_registration.to() != hmd.patient_tool) {
+    node.FailAt("model_registration",
+                Quote(hmd.model_registration.ToString()) +
+                    " must end in the patient tool's frame: expected <Model>To" + hmd.patient_tool);
+  }
+  if (hmd.model_registration.from() == hmd.display_calibration.from()) {
+    node.FailAt("model_registration", "the model frame and the VCS frame must differ");
+  }
+  const std::string published = hmd.Published().ToString();
+  for (const TransformName& name : config.publish) {
+    if (name.ToString() == published || name.Inverse().ToString() == published) {
+      node.Fail("publishes " + Quote(published) + " itself (B2); remove it from \"publish\"");
+    }
+  }
+  node.RejectUnknownKeys();
+  return hmd;
+}
+
 LogConfig ReadLog(const ConfigNode& node) {
   LogConfig log;
   log.level = LogLevelFromString(
@@ -332,6 +392,14 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
     for (const ConfigNode& element : root.Child("tools").As<std::vector<ConfigNode>>()) {
       config.tools.push_back(ReadTool(element, config.devices));
       const auto [it, inserted] = tool_paths.emplace(config.tools.back().name, element.path());
+      const ToolConfig* first = config.FindTool(config.tools.back().name);
+      if (!inserted && first->device != config.tools.back().device) {
+        // One tool seen by two sources is what the fusion point (server/fusion.h) is for.
+        element.FailAt("device", "the tool " + Quote(it->first) + " is already fed by device " +
+                                     Quote(first->device) + " (" + it->second +
+                                     "): fusing two devices feeding one tool is not supported "
+                                     "yet, so each tool has one device");
+      }
       if (!inserted) {
         element.FailAt("name",
                        "the tool name " + Quote(it->first) + " is already used by " + it->second);
@@ -354,6 +422,7 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
   if (root.Has("recording")) {
     config.recording = ReadRecording(root.Required<ConfigNode>("recording"), config.publish);
   }
+  if (root.Has("hmd")) config.hmd = ReadHmd(root.Required<ConfigNode>("hmd"), config);
   if (root.Has("log")) config.log = ReadLog(root.Required<ConfigNode>("log"));
   root.RejectUnknownKeys();
 

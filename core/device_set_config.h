@@ -102,6 +102,24 @@ struct RecordingConfig {
   bool start = false;                     // start recording when the server starts
 };
 
+// The HMD compensation transform B2 (calibration/hmd_compensation.h), computed per frame from the
+// HMD's and the patient reference's live poses and published as a transform of its own:
+// ModelToVcs = inverse(VcsToHmd) * inverse(HmdToTracker) * PatientToTracker * ModelToPatient.
+struct HmdCompensationConfig {
+  // Every field is required in the file; the values here are only placeholders.
+  std::string hmd_tool = "HMD";            // the tool on the HMD (HMDToTracker is live)
+  std::string patient_tool = "Reference";  // the patient reference tool
+  // R, VcsToHmd: ends in the HMD tool's frame.
+  TransformName display_calibration{"Vcs", "HMD"};
+  // ModelToPatient: ends in the patient tool's frame.
+  TransformName model_registration{"Model", "Reference"};
+
+  // The published B2: <model frame>To<VCS frame>, "ModelToVcs".
+  TransformName Published() const {
+    return TransformName(model_registration.from(), display_calibration.from());
+  }
+};
+
 struct LogConfig {
   LogLevel level = LogLevel::kInfo;
   std::optional<std::filesystem::path> file;  // absolute; also log there (appending)
@@ -115,6 +133,7 @@ struct DeviceSetConfig {
   std::vector<std::filesystem::path> calibrations;  // static transforms; absolute, exist
   std::vector<TransformName> publish;               // "StylusTipToReference", ...
   std::optional<RecordingConfig> recording;
+  std::optional<HmdCompensationConfig> hmd;  // B2, published after the publish list
   std::optional<LogConfig> log;
   // Things that are allowed but probably not meant (also logged as warnings when loading).
   std::vector<std::string> warnings;

@@ -58,4 +58,27 @@ else
   echo "(ostnav-sim or ostnav-ndi is not built yet)"
 fi
 
+step "5. The tracking server on the virtual operating room for ${seconds} s (it starts the simulator itself)"
+if have ostnav-server && have ostnav-sim; then
+  # stdout: the address, the published transforms and a health line every 5 s; the log to a file.
+  "$bin/ostnav-server" --config "$root/configs/demo.json" --duration "$seconds" \
+    > "$out/server.out" 2> "$out/server.log" &
+  server_pid=$!
+  trap 'kill $server_pid 2>/dev/null || true' EXIT INT TERM
+  if have ostnav-listen; then
+    sleep 2
+    listen_seconds=$((seconds > 6 ? seconds - 4 : 2))
+    echo "ostnav-listen receives what the server streams, for ${listen_seconds} s:"
+    "$bin/ostnav-listen" --host 127.0.0.1 --port 18944 --seconds "$listen_seconds" || true
+  else
+    echo "(ostnav-listen is not built yet: the server's own health lines only)"
+  fi
+  wait $server_pid || echo "(ostnav-server exited with code $?; its log: $out/server.log)"
+  trap - EXIT INT TERM
+  cat "$out/server.out"
+  echo "the server's log is in $out/server.log"
+else
+  echo "(ostnav-server or ostnav-sim is not built yet)"
+fi
+
 printf '\ndemo: outputs in %s\n' "$out"

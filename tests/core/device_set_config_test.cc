@@ -116,7 +116,11 @@ TEST_F(DeviceSetConfigTest, DemoConfigLoads) {
   EXPECT_FALSE(config.tools[1].geometry);
   EXPECT_TRUE(fs::is_regular_file(*config.tools[1].rom));
 
-  EXPECT_TRUE(config.calibrations.empty());
+  ASSERT_EQ(config.calibrations.size(), 1u);  // the stylus tip, so StylusTipToReference works
+  EXPECT_EQ(config.calibrations[0],
+            (fs::path(OSTNAV_SOURCE_DIR) / "configs/calibrations/StylusTipToStylus.json")
+                .lexically_normal());
+  EXPECT_FALSE(config.hmd);
   EXPECT_EQ(
       Names(config.publish),
       (std::vector<std::string>{"StylusToTracker", "ReferenceToTracker", "StylusTipToReference"}));
@@ -516,6 +520,84 @@ TEST_F(DeviceSetConfigTest, LogLevelIsChecked) {
   EXPECT_EQ(error.field_path(), "log.level");
   EXPECT_EQ(error.reason(),
             "\"verbose\" is not allowed: expected \"debug\", \"info\", \"warning\" or \"error\"");
+}
+
+// The B2 section: two tools of the set and the two static transforms it needs, each ending in
+// the right tool's frame.
+std::string WithHmd(const std::string& hmd, const std::string& publish = "[]") {
+  return R"({"devices": [{"name": "Polaris", "type": "ndi", "model": "vicra", "transport": "tcp",
+                           "tcp": {"host": "127.0.0.1"}}],
+             "tools": [{"name": "Reference", "device": "Polaris", "rom": "tools/reference.rom"},
+                       {"name": "HMD", "device": "Polaris", "geometry": "tools/hmd.json"}],
+             "publish": )" +
+         publish + R"(, "hmd": )" + hmd + "}";
+}
+
+constexpr const char* kHmd = R"({"hmd_tool": "HMD", "patient_tool": "Reference",
+                                  "display_calibration": "VcsToHMD",
+                                  "model_registration": "ModelToReference"})";
+
+TEST_F(DeviceSetConfigTest, HmdSectionNamesTheToolsAndTransformsOfB2) {
+  const DeviceSetConfig config = Load(WithHmd(kHmd, R"(["HMDToReference"])"));
+  ASSERT_TRUE(config.hmd);
+  EXPECT_EQ(config.hmd->hmd_tool, "HMD");
+  EXPECT_EQ(config.hmd->patient_tool, "Reference");
+  EXPECT_EQ(config.hmd->display_calibration.ToString(), "VcsToHMD");
+  EXPECT_EQ(config.hmd->model_registration.ToString(), "ModelToReference");
+  EXPECT_EQ(config.hmd->Published().ToString(), "ModelToVcs");
+  EXPECT_FALSE(Load(WithTools("[]")).hmd);  // optional
+}
+
+TEST_F(DeviceSetConfigTest, HmdSectionMistakesAreRefused) {
+  const ConfigError unknown_tool = Refused(WithHmd(R"({"hmd_tool": "Visor",
+      "patient_tool": "Reference", "display_calibration": "VcsToVisor",
+      "model_registration": "ModelToReference"})"));
+  EXPECT_EQ(unknown_tool.field_path(), "hmd.hmd_tool");
+  EXPECT_EQ(unknown_tool.reason(), "no tool is named \"Visor\" (tools: \"Reference\", \"HMD\")");
+
+  const ConfigError wrong_frame = Refused(WithHmd(R"({"hmd_tool": "HMD",
+      "patient_tool": "Reference", "display_calibration": "VcsToReference",
+      "model_registration": "ModelToReference"})"));
+  EXPECT_EQ(wrong_frame.field_path(), "hmd.display_calibration");
+  EXPECT_EQ(wrong_frame.reason(),
+            "\"VcsToReference\" must end in the HMD tool's frame: expected <Vcs>ToHMD");
+
+  const ConfigError wrong_patient = Refused(WithHmd(R"({"hmd_tool": "HMD",
+      "patient_tool": "Reference", "display_calibration": "VcsToHMD",
+      "model_registration": "ModelToHMD"})"));
+  EXPECT_EQ(wrong_patient.field_path(), "hmd.model_registration");
+
+  const ConfigError same_tool = Refused(WithHmd(R"({"hmd_tool": "HMD", "patient_tool": "HMD",
+      "display_calibration": "VcsToHMD", "model_registration": "ModelToHMD"})"));
+  EXPECT_EQ(same_tool.field_path(), "hmd.patient_tool");
+
+  const ConfigError published_twice = Refused(WithHmd(kHmd, R"(["ModelToVcs"])"));
+  EXPECT_EQ(published_twice.field_path(), "hmd");
+  EXPECT_EQ(published_twice.reason(),
+            "publishes \"ModelToVcs\" itself (B2); remove it from \"publish\"");
+
+  const ConfigError typo = Refused(WithHmd(R"({"hmd_tool": "HMD", "patient_tool": "Reference",
+      "display_calibration": "VcsToHMD", "model_registration": "ModelToReference",
+      "patient_tol": "Reference"})"));
+  EXPECT_EQ(typo.field_path(), "hmd.patient_tol");
+
+  const ConfigError missing = Refused(WithHmd(R"({"hmd_tool": "HMD", "patient_tool": "Reference",
+      "display_calibration": "VcsToHMD"})"));
+  EXPECT_EQ(missing.field_path(), "hmd.model_registration");
+}
+
+TEST_F(DeviceSetConfigTest, TwoDevicesFeedingOneToolAreRefusedUntilFusionExists) {
+  const ConfigError error = Refused(WithDevicesAndTools(
+      R"([{"name": "Polaris", "type": "ndi", "model": "vicra", "transport": "tcp",
+           "tcp": {"host": "127.0.0.1"}},
+          {"name": "Vega", "type": "ndi", "model": "vega", "transport": "tcp",
+           "tcp": {"host": "127.0.0.2"}}])",
+      R"([{"name": "Stylus", "device": "Polaris", "rom": "tools/stylus.rom"},
+          {"name": "Stylus", "device": "Vega", "rom": "tools/stylus.rom"}])"));
+  EXPECT_EQ(error.field_path(), "tools[1].device");
+  EXPECT_EQ(error.reason(),
+            "the tool \"Stylus\" is already fed by device \"Polaris\" (tools[0]): fusing two "
+            "devices feeding one tool is not supported yet, so each tool has one device");
 }
 
 }  // namespace

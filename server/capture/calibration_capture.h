@@ -1,0 +1,117 @@
+#pragma once
+// A calibration capture in the running server: poses of a tool relative to a reference, taken
+// from published frames, until enough are taken; then the calibration from calibration/.
+//
+//   CalibrationCapture capture(spec, &repository);
+//   auto sub = bus.Subscribe([&](const PublishedFrame& f) { capture.OnFrame(f); });
+//   capture.Progress();                 // 120 of 300 poses, rotation spread 21.4 deg
+//   CaptureResult result = capture.Finish();   // throws RefusedInput with the reason
+//
+// Kinds:
+//  - pivot: the tip in the tool frame (calibration/pivot_calibration.h, default options, the
+//    same as `ostnav-calibrate pivot`) and <Tool>TipTo<Tool> from it (TipToToolFromPivot);
+//  - axis: the shaft direction (calibration/axis_calibration.h), signed towards the markers with
+//    the known tip, and <Tool>TipTo<Tool> from both (TipToToolFromPivotAndAxis);
+//  - points: one landmark, the mean position of the tool's origin in the reference frame (use the
+//    tip frame, "StylusTip", as the tool) and the RMS spread of the samples about it.
+//
+// Where a pose comes from, per published frame: the transform <Tool>To<Reference> if the frame
+// publishes it, otherwise repository->Get(tool, reference, frame.time_s). A sample with the same
+// timestamp as the previous one (a watchdog frame, a second device) is not taken twice. Samples
+// that are not OK are kept (the file shows them) but do not count as taken poses.
+//
+// Finish writes every kept sample to spec.sequence_file as <Tool>To<Reference> with its status
+// and timestamp, so `ostnav-calibrate pivot --recording F --tool StylusToReference` computes the
+// same result offline; it is written even when the calibration is refused (for diagnosis).
+
+#include "calibration/axis_calibration.h"
+#include "calibration/pivot_calibration.h"
+#include "core/timed_pose.h"
+#include "core/transform_name.h"
+#include "core/transform_repository.h"
+#include "server/published_frame.h"
+
+#include <Eigen/Core>
+
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace ostnav::server {
+
+enum class CaptureKind { kPivot, kAxis, kPoints };
+const char* ToString(CaptureKind kind);  // "pivot", "axis", "points"
+std::optional<CaptureKind> CaptureKindFromString(std::string_view text);
+
+struct CaptureSpec {
+  CaptureKind kind = CaptureKind::kPivot;
+  std::string tool;                     // a frame: "Stylus"
+  std::string reference = "Reference";  // a frame: "Reference" or "Tracker"
+  int wanted_poses = 300;               // OK poses to take; then the capture takes no more
+  std::filesystem::path sequence_file;  // the captured samples; empty: not written
+  // Axis only: the tip in the tool frame (from the current <Tool>TipTo<Tool>), to sign the shaft.
+  std::optional<Eigen::Vector3d> tip_in_tool_mm;
+
+  // "StylusToReference": the transform captured.
+  std::string CapturedName() const { return TransformName(tool, reference).ToString(); }
+};
+
+struct CaptureProgress {
+  CaptureSpec spec;
+  int taken = 0;                   // OK poses taken
+  int skipped = 0;                 // samples seen that were not OK
+  double rotation_spread_deg = 0;  // of the poses taken so far (RotationSpreadDeg)
+  double position_rms_mm = 0;      // RMS distance of the taken origins from their mean
+  bool complete() const { return taken >= spec.wanted_poses; }
+};
+
+struct CaptureResult {
+  CaptureSpec spec;
+  int taken = 0;
+  int skipped = 0;
+  std::optional<calibration::PivotResult> pivot;
+  std::optional<calibration::AxisResult> axis;
+  Eigen::Vector3d axis_towards_markers = Eigen::Vector3d::UnitZ();  // axis: the signed shaft
+  // Points: the landmark in the reference frame and the spread of its samples.
+  Eigen::Vector3d point_in_reference_mm = Eigen::Vector3d::Zero();
+  double point_rms_mm = 0;
+
+  // The calibration to accept (pivot, axis): "StylusTipToStylus" and its value. Not for points.
+  std::optional<std::string> transform_name;
+  Rigid3 transform = Rigid3::Identity();
+  // Whether the result may be accepted; when not, why (a poor pivot).
+  bool acceptable = false;
+  std::string quality = "good";  // "good" or "poor"
+  std::string quality_reason;
+};
+
+class CalibrationCapture {
+ public:
+  // `repository` may be null: then only frames that publish <Tool>To<Reference> feed it. Throws
+  // std::invalid_argument for a bad spec (frame names, wanted_poses < 1, axis without a tip).
+  CalibrationCapture(CaptureSpec spec, const TransformRepository* repository);
+
+  // From a FrameBus subscription (any thread): takes the frame's pose (see above).
+  void OnFrame(const PublishedFrame& frame);
+  // Takes one sample of <Tool>To<Reference> directly.
+  void AddSample(const TimedPose& tool_to_reference);
+
+  CaptureProgress Progress() const;
+  const CaptureSpec& spec() const { return spec_; }
+  // Writes the sequence file (if named), then calibrates. Throws RefusedInput with the reason
+  // (too few poses, too little rotation, ...), SequenceFileError if the file cannot be written.
+  CaptureResult Finish() const;
+
+ private:
+  CaptureSpec spec_;
+  std::string captured_name_;
+  const TransformRepository* repository_;
+  mutable std::mutex mutex_;
+  std::vector<TimedPose> samples_;  // every kept sample, in order
+  int taken_ = 0;
+};
+
+}  // namespace ostnav::server

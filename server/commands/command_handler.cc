@@ -1,0 +1,560 @@
+#include "server/commands/command_handler.h"
+
+#include "core/clock.h"
+#include "core/logging.h"
+#include "core/refused_input.h"
+#include "core/rigid_transform.h"
+#include "core/sequence_file.h"
+#include "core/transform_name.h"
+
+#include <tinyxml2.h>
+
+#include <algorithm>
+#include <charconv>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+namespace ostnav::server {
+namespace {
+
+std::string Text(const Eigen::Vector3d& v) {
+  std::string text = FormatShortest(v.x());
+  text += " ";
+  text += FormatShortest(v.y());
+  text += " ";
+  text += FormatShortest(v.z());
+  return text;
+}
+
+// Joins text pieces with +=, not operator+ (GCC 12 -O3 warns falsely on "x" + std::string).
+template <typename... Parts>
+std::string Cat(const Parts&... parts) {
+  std::string text;
+  ((text += parts), ...);
+  return text;
+}
+
+std::string Bool(bool value) {
+  return value ? "true" : "false";
+}
+
+int DefaultPoses(CaptureKind kind) {
+  switch (kind) {
+    case CaptureKind::kPivot:
+      return 300;
+    case CaptureKind::kAxis:
+      return 200;
+    case CaptureKind::kPoints:
+      return 50;
+  }
+  return 300;
+}
+
+// "Pivot" for file names.
+std::string Capitalized(std::string text) {
+  if (!text.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
+  return text;
+}
+
+// Names separated by spaces or commas.
+std::vector<std::string> SplitNames(const std::string& text) {
+  std::string spaced = text;
+  std::replace(spaced.begin(), spaced.end(), ',', ' ');
+  std::istringstream stream(spaced);
+  std::vector<std::string> names;
+  for (std::string name; stream >> name;) names.push_back(name);
+  return names;
+}
+
+std::string Joined(const std::vector<std::filesystem::path>& paths) {
+  std::string text;
+  for (const auto& path : paths) {
+    if (!text.empty()) text += " ";
+    text += path.string();
+  }
+  return text;
+}
+
+}  // namespace
+
+bool ConstantTimeEquals(std::string_view a, std::string_view b) {
+  // Every byte of the longer string is looked at whatever the contents, so the time says
+  // nothing about where the first difference is.
+  const std::size_t length = std::max(a.size(), b.size());
+  volatile unsigned char difference = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < length; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    difference = difference | static_cast<unsigned char>(x ^ y);
+  }
+  return difference == 0;
+}
+
+const std::string& CommandReply::Field(const std::string& key) const {
+  const auto found = fields.find(key);
+  if (found == fields.end()) {
+    std::string message = "the reply to ";
+    message += name;
+    message += " has no field ";
+    message += key;
+    throw std::out_of_range(message);
+  }
+  return found->second;
+}
+
+CommandReply ParseCommandReply(std::string_view xml) {
+  tinyxml2::XMLDocument document;
+  if (document.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
+    std::string message = "command reply is not XML: ";
+    message += document.ErrorStr();
+    throw std::invalid_argument(message);
+  }
+  const tinyxml2::XMLElement* root = document.RootElement();
+  if (!root || std::string_view(root->Name()) != "Command") {
+    throw std::invalid_argument("command reply: the root element is not <Command>");
+  }
+  CommandReply reply;
+  if (const char* name = root->Attribute("Name")) reply.name = name;
+  for (const tinyxml2::XMLElement* child = root->FirstChildElement(); child;
+       child = child->NextSiblingElement()) {
+    const std::string key = child->Name();
+    const std::string text = child->GetText() ? child->GetText() : "";
+    if (key == "Result") {
+      reply.result = text == "true";
+    } else if (key == "Message") {
+      reply.message = text;
+    } else {
+      reply.fields[key] = text;
+    }
+  }
+  return reply;
+}
+
+struct CommandHandler::Request {
+  std::string name;
+  std::map<std::string, std::string> attributes;
+  std::string client;
+
+  std::optional<std::string> Get(const std::string& key) const {
+    const auto found = attributes.find(key);
+    if (found == attributes.end()) return std::nullopt;
+    return found->second;
+  }
+};
+
+struct CommandHandler::Reply {
+  bool result = false;
+  std::string message;
+  std::vector<std::pair<std::string, std::string>> fields;
+
+  static Reply Ok(std::string message) { return Reply{true, std::move(message), {}}; }
+  static Reply Refused(std::string message) { return Reply{false, std::move(message), {}}; }
+  Reply& Add(std::string key, std::string value) {
+    fields.emplace_back(std::move(key), std::move(value));
+    return *this;
+  }
+};
+
+CommandHandler::CommandHandler(FrameBus& bus, TransformRepository& repository, Recorder* recorder,
+                               CalibrationStore& store, CommandHandlerOptions options)
+    : bus_(bus),
+      repository_(repository),
+      recorder_(recorder),
+      store_(store),
+      options_(std::move(options)) {
+  if (!options_.control_secret) {
+    OSTNAV_LOG_WARNING(
+        "commands: no control secret is configured (server.control_secret), so "
+        "every control command will be refused; GetStatus is still answered");
+  }
+}
+
+CommandHandler::~CommandHandler() {
+  capture_subscription_.Reset();
+}
+
+CommandHandler::Callback CommandHandler::AsCallback() {
+  return [this](const ClientInfo& client, const igtl::Message& message,
+                const igtl::Command& command) { return Handle(client, message, command); };
+}
+
+std::string CommandHandler::Handle(const ClientInfo& client, const igtl::Message& message,
+                                   const igtl::Command& command) {
+  std::optional<std::string> secret;
+  if (const igtl::MetadataEntry* entry = message.metadata.Find(kControlSecretKey)) {
+    secret = entry->value;
+  }
+  std::string who = client.address;
+  who += ":";
+  who += std::to_string(client.port);
+  return HandleText(command.text, secret, who, command.name);
+}
+
+bool CommandHandler::capture_running() const {
+  std::lock_guard lock(mutex_);
+  return capture_ != nullptr;
+}
+
+bool CommandHandler::has_pending_result() const {
+  std::lock_guard lock(mutex_);
+  return pending_.has_value();
+}
+
+std::string CommandHandler::SecretProblem(const std::optional<std::string>& secret) const {
+  if (!options_.control_secret) {
+    return "refused: this server has no control secret configured (server.control_secret), so "
+           "it accepts no control commands";
+  }
+  if (!secret) {
+    std::string text = "refused: a control command needs the control secret in the metadata key ";
+    text += kControlSecretKey;
+    return text;
+  }
+  if (!ConstantTimeEquals(*secret, *options_.control_secret)) {
+    return "refused: the control secret is wrong";
+  }
+  return {};
+}
+
+std::string CommandHandler::HandleText(std::string_view xml,
+                                       const std::optional<std::string>& secret,
+                                       std::string_view client, std::string_view fallback_name) {
+  Request request;
+  request.client = std::string(client);
+  request.name = std::string(fallback_name);
+  Reply reply;
+  tinyxml2::XMLDocument document;
+  const tinyxml2::XMLElement* root = nullptr;
+  if (document.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
+    reply = Reply::Refused(Cat("the command is not XML: ", document.ErrorStr()));
+  } else if (root = document.RootElement(); !root || std::string_view(root->Name()) != "Command") {
+    reply = Reply::Refused("the command's root element must be <Command Name=\"...\" .../>");
+  } else {
+    for (const tinyxml2::XMLAttribute* a = root->FirstAttribute(); a; a = a->Next()) {
+      request.attributes[a->Name()] = a->Value();
+    }
+    if (auto name = request.Get("Name")) request.name = *name;
+    if (request.name != "GetStatus") {
+      if (const std::string problem = SecretProblem(secret); !problem.empty()) {
+        OSTNAV_LOG_WARNING("command " << request.name << " from " << request.client << " "
+                                      << problem);
+        reply = Reply::Refused(problem);
+      } else {
+        std::lock_guard lock(mutex_);
+        reply = Dispatch(request);
+      }
+    } else {
+      std::lock_guard lock(mutex_);
+      reply = Dispatch(request);
+    }
+  }
+  if (!reply.result) {
+    OSTNAV_LOG_INFO("command " << request.name << " from " << request.client
+                               << ": false: " << reply.message);
+  }
+
+  tinyxml2::XMLDocument out;
+  tinyxml2::XMLElement* command = out.NewElement("Command");
+  command->SetAttribute("Name", request.name.c_str());
+  out.InsertFirstChild(command);
+  auto add = [&](const char* key, const std::string& text) {
+    tinyxml2::XMLElement* element = out.NewElement(key);
+    element->SetText(text.c_str());
+    command->InsertEndChild(element);
+  };
+  add("Result", Bool(reply.result));
+  add("Message", reply.message);
+  for (const auto& [key, value] : reply.fields) add(key.c_str(), value);
+  tinyxml2::XMLPrinter printer(nullptr, /*compact=*/true);
+  out.Print(&printer);
+  return printer.CStr();
+}
+
+CommandHandler::Reply CommandHandler::Dispatch(const Request& request) {
+  try {
+    if (request.name == "GetStatus") return GetStatus();
+    if (request.name == "StartRecording") return StartRecording(request);
+    if (request.name == "StopRecording") return StopRecording();
+    if (request.name == "StartCapture") return StartCapture(request);
+    if (request.name == "GetCaptureProgress") return GetCaptureProgress();
+    if (request.name == "StopCapture") return StopCapture();
+    if (request.name == "AcceptCalibration") return AcceptCalibration(request);
+    if (request.name == "SetRegistration") return SetRegistration(request);
+    if (request.name == "ReloadCalibration") return ReloadCalibration(request);
+  } catch (const std::exception& error) {
+    // Every refusal and failure becomes a false reply; the server keeps serving.
+    return Reply::Refused(error.what());
+  }
+  std::string message = "unknown command '";
+  message += request.name;
+  message +=
+      "' (known: GetStatus, StartRecording, StopRecording, StartCapture, "
+      "GetCaptureProgress, StopCapture, AcceptCalibration, SetRegistration, "
+      "ReloadCalibration)";
+  return Reply::Refused(message);
+}
+
+CommandHandler::Reply CommandHandler::GetStatus() {
+  Reply reply = Reply::Ok(options_.status ? options_.status() : std::string("no status source"));
+  const bool recording = recorder_ && recorder_->recording();
+  reply.Add("Recording", Bool(recording));
+  if (recording) reply.Add("RecordingFile", recorder_->Status().file.string());
+  reply.Add("Capture", capture_ ? ToString(capture_->spec().kind) : "none");
+  reply.Add("PendingResult", Bool(pending_.has_value()));
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::StartRecording(const Request& request) {
+  if (!recorder_) return Reply::Refused("this server has no recorder (no recording folder)");
+  const std::vector<std::string> names = SplitNames(request.Get("Transforms").value_or(""));
+  const std::filesystem::path path =
+      recorder_->Start(names, request.Get("Prefix").value_or("Recording"));
+  Reply reply = Reply::Ok(Cat("recording to ", path.string()));
+  reply.Add("File", path.string());
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::StopRecording() {
+  if (!recorder_ || !recorder_->recording()) return Reply::Refused("not recording");
+  const RecordingStatus status = recorder_->Stop();
+  std::ostringstream message;
+  message << "recorded " << status.frames_written << " frames, " << status.frames_dropped
+          << " dropped";
+  Reply reply = Reply::Ok(message.str());
+  reply.Add("File", status.file.string());
+  reply.Add("Files", Joined(status.files));
+  reply.Add("Frames", std::to_string(status.frames_written));
+  reply.Add("Dropped", std::to_string(status.frames_dropped));
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
+  if (capture_) {
+    std::string message = "a ";
+    message += ToString(capture_->spec().kind);
+    message += " capture of ";
+    message += capture_->spec().tool;
+    message += " is running: stop it first";
+    return Reply::Refused(message);
+  }
+  const std::optional<CaptureKind> kind = CaptureKindFromString(request.Get("Kind").value_or(""));
+  if (!kind) return Reply::Refused("StartCapture needs Kind=\"pivot\", \"axis\" or \"points\"");
+  CaptureSpec spec;
+  spec.kind = *kind;
+  spec.tool = request.Get("Tool").value_or("");
+  if (spec.tool.empty()) return Reply::Refused("StartCapture needs Tool (a frame: \"Stylus\")");
+  const std::vector<std::string> frames = repository_.Frames();
+  auto known = [&](const std::string& frame) {
+    return std::find(frames.begin(), frames.end(), frame) != frames.end();
+  };
+  if (!known(spec.tool)) {
+    std::string message = "unknown tool frame '";
+    message += spec.tool;
+    message += "'";
+    return Reply::Refused(message);
+  }
+  spec.reference = request.Get("Reference").value_or(known("Reference") ? "Reference" : "Tracker");
+  const double now = NowSeconds();
+  const TransformResult path = repository_.Get(spec.tool, spec.reference, now);
+  if (path.pose.status == PoseStatus::kInvalid && path.reason.rfind("no path", 0) == 0) {
+    return Reply::Refused(
+        Cat("cannot capture ", spec.tool, " in ", spec.reference, ": ", path.reason));
+  }
+  spec.wanted_poses = DefaultPoses(spec.kind);
+  if (const auto poses = request.Get("Poses")) {
+    int value = 0;
+    const auto [end, error] = std::from_chars(poses->data(), poses->data() + poses->size(), value);
+    if (error != std::errc() || end != poses->data() + poses->size() || value < 1 ||
+        value > 100000) {
+      return Reply::Refused(
+          Cat("Poses must be a whole number from 1 to 100000, not '", *poses, "'"));
+    }
+    spec.wanted_poses = value;
+  }
+  if (spec.kind == CaptureKind::kAxis) {
+    const std::string tip_frame = spec.tool + "Tip";
+    const TransformResult tip = repository_.Get(tip_frame, spec.tool, now);
+    if (!tip.ok()) {
+      return Reply::Refused(Cat("an axis capture needs the tip of ", spec.tool, " (", tip_frame,
+                                "To", spec.tool, "): ", tip.reason,
+                                "; accept a pivot calibration first"));
+    }
+    spec.tip_in_tool_mm = tip.pose.transform.translation();
+  }
+
+  std::filesystem::create_directories(options_.captures_folder);
+  std::string stem = Capitalized(ToString(spec.kind));
+  stem += "Capture_";
+  stem += spec.tool;
+  stem += "_";
+  stem += UtcFileStamp();
+  spec.sequence_file = options_.captures_folder / Cat(stem, ".igs.mha");
+  for (int n = 2; std::filesystem::exists(spec.sequence_file); ++n) {
+    spec.sequence_file = options_.captures_folder / (Cat(stem, "_", std::to_string(n), ".igs.mha"));
+  }
+
+  std::string message = "capturing ";
+  message += std::to_string(spec.wanted_poses);
+  message += " poses of ";
+  message += spec.CapturedName();
+  message += " for the ";
+  message += ToString(spec.kind);
+  message += " calibration";
+  if (pending_) {
+    message += "; the previous result, not accepted, is discarded";
+    pending_.reset();
+  }
+  capture_ = std::make_unique<CalibrationCapture>(spec, &repository_);
+  CalibrationCapture* capture = capture_.get();
+  capture_subscription_ =
+      bus_.Subscribe([capture](const PublishedFrame& frame) { capture->OnFrame(frame); });
+  OSTNAV_LOG_INFO(message);
+  Reply reply = Reply::Ok(message);
+  reply.Add("Kind", ToString(spec.kind));
+  reply.Add("Tool", spec.tool);
+  reply.Add("Reference", spec.reference);
+  reply.Add("Wanted", std::to_string(spec.wanted_poses));
+  reply.Add("SequenceFile", spec.sequence_file.string());
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::GetCaptureProgress() {
+  if (!capture_) return Reply::Refused("no capture is running");
+  const CaptureProgress progress = capture_->Progress();
+  std::ostringstream message;
+  message << progress.taken << " of " << progress.spec.wanted_poses << " poses";
+  Reply reply = Reply::Ok(message.str());
+  reply.Add("Kind", ToString(progress.spec.kind));
+  reply.Add("Taken", std::to_string(progress.taken));
+  reply.Add("Wanted", std::to_string(progress.spec.wanted_poses));
+  reply.Add("Skipped", std::to_string(progress.skipped));
+  reply.Add("RotationSpreadDeg", FormatShortest(progress.rotation_spread_deg));
+  reply.Add("PositionRmsMm", FormatShortest(progress.position_rms_mm));
+  reply.Add("Complete", Bool(progress.complete()));
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::StopCapture() {
+  if (!capture_) return Reply::Refused("no capture is running");
+  capture_subscription_.Reset();
+  const std::unique_ptr<CalibrationCapture> capture = std::move(capture_);
+  const CaptureSpec& spec = capture->spec();
+  CaptureResult result;
+  try {
+    result = capture->Finish();
+  } catch (const RefusedInput& refused) {
+    Reply reply = Reply::Refused(Cat("calibration refused: ", refused.what()));
+    reply.Add("SequenceFile", spec.sequence_file.string());
+    return reply;
+  }
+
+  Reply reply = Reply::Ok("");
+  reply.Add("Kind", ToString(spec.kind));
+  reply.Add("Taken", std::to_string(result.taken));
+  reply.Add("Skipped", std::to_string(result.skipped));
+  reply.Add("SequenceFile", spec.sequence_file.string());
+  std::ostringstream message;
+  if (result.pivot) {
+    const calibration::PivotResult& pivot = *result.pivot;
+    reply.Add("TipInToolMm", Text(pivot.tip_in_tool_mm));
+    reply.Add("PivotInReferenceMm", Text(pivot.pivot_in_reference_mm));
+    reply.Add("RmsMm", FormatShortest(pivot.rms_mm));
+    reply.Add("Inliers", std::to_string(pivot.inlier_count));
+    reply.Add("Usable", std::to_string(pivot.usable_count));
+    reply.Add("RotationSpreadDeg", FormatShortest(pivot.rotation_spread_deg));
+    message << "pivot: tip " << Text(pivot.tip_in_tool_mm) << " mm, RMS " << pivot.rms_mm << " mm, "
+            << pivot.inlier_count << " of " << pivot.usable_count << " poses inliers";
+  }
+  if (result.axis) {
+    reply.Add("AxisInTool", Text(result.axis_towards_markers));
+    reply.Add("WobbleRmsDeg", FormatShortest(result.axis->wobble_rms_deg));
+    reply.Add("SpinRangeDeg", FormatShortest(result.axis->spin_range_deg));
+    message << "axis: " << Text(result.axis_towards_markers) << ", wobble "
+            << result.axis->wobble_rms_deg << " deg RMS";
+  }
+  if (spec.kind == CaptureKind::kPoints) {
+    reply.Add("PointInReferenceMm", Text(result.point_in_reference_mm));
+    reply.Add("PointRmsMm", FormatShortest(result.point_rms_mm));
+    message << "point " << Text(result.point_in_reference_mm) << " mm in " << spec.reference
+            << ", spread " << result.point_rms_mm << " mm RMS";
+  }
+  reply.Add("Quality", result.quality);
+  reply.Add("QualityReason", result.quality_reason);
+  reply.Add("Acceptable", Bool(result.acceptable));
+  if (result.transform_name) {
+    reply.Add("TransformName", *result.transform_name);
+    reply.Add("Matrix", FormatRowMajor(result.transform.matrix()));
+  }
+  if (!result.acceptable && result.transform_name) {
+    message << "; POOR, cannot be accepted: " << result.quality_reason;
+  }
+  reply.message = message.str();
+  OSTNAV_LOG_INFO("capture stopped: " << reply.message);
+  if (result.transform_name) pending_ = std::move(result);
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::AcceptCalibration(const Request& request) {
+  if (!pending_) return Reply::Refused("no calibration result is waiting to be accepted");
+  if (!pending_->acceptable) {
+    return Reply::Refused(
+        Cat("the pending result is poor and cannot be accepted: ", pending_->quality_reason));
+  }
+  std::string source = ToString(pending_->spec.kind);
+  source += " capture of ";
+  source += pending_->spec.CapturedName();
+  source += ", ";
+  source += std::to_string(pending_->taken);
+  source += " poses, ";
+  source += pending_->spec.sequence_file.filename().string();
+  source += ", accepted by ";
+  source += request.client;
+  const AcceptedCalibration accepted =
+      store_.Accept(*pending_->transform_name, pending_->transform, source);
+  pending_.reset();
+  Reply reply = Reply::Ok(Cat("accepted ", accepted.name, " as version ",
+                              std::to_string(accepted.version), " in ", accepted.file.string()));
+  reply.Add("TransformName", accepted.name);
+  reply.Add("File", accepted.file.string());
+  reply.Add("Version", std::to_string(accepted.version));
+  reply.Add("Previous", accepted.previous.string());
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::SetRegistration(const Request& request) {
+  const std::optional<std::string> name = request.Get("TransformName");
+  const std::optional<std::string> matrix = request.Get("Matrix");
+  if (!name || !matrix) {
+    return Reply::Refused(
+        "SetRegistration needs TransformName (FromToTo) and Matrix (16 row-major numbers)");
+  }
+  Rigid3 value;
+  try {
+    value = FromMatrix(ParseRowMajor(*matrix));
+  } catch (const GeometryError& error) {
+    return Reply::Refused(Cat("SetRegistration ", *name, ": Matrix: ", error.what()));
+  }
+  std::string source = "SetRegistration from ";
+  source += request.client;
+  const AcceptedCalibration accepted = store_.Accept(*name, value, source);
+  Reply reply = Reply::Ok(Cat("set ", accepted.name, " as version ",
+                              std::to_string(accepted.version), " in ", accepted.file.string()));
+  reply.Add("TransformName", accepted.name);
+  reply.Add("File", accepted.file.string());
+  reply.Add("Version", std::to_string(accepted.version));
+  reply.Add("Previous", accepted.previous.string());
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::ReloadCalibration(const Request& request) {
+  const std::vector<std::filesystem::path> read =
+      store_.Reload(request.Get("File").value_or(std::string()));
+  Reply reply = Reply::Ok(Cat("reloaded ", std::to_string(read.size()), " calibration file(s)"));
+  reply.Add("Files", Joined(read));
+  return reply;
+}
+
+}  // namespace ostnav::server

@@ -1,0 +1,135 @@
+#pragma once
+// The server's OpenIGTLink COMMAND dispatcher: PlusServer-style XML commands in, XML replies out.
+// Plug it into the OpenIGTLink server as IgtlServerHandlers::command:
+//
+//   CommandHandler commands(server.bus(), server.repository(), &recorder, store, options);
+//   handlers.command = commands.Callback();
+//
+// Request text: <Command Name="StartCapture" Kind="pivot" Tool="Stylus" Reference="Reference"/>
+// (the COMMAND's name is used when the XML has no Name). Reply text:
+//   <Command Name="StartCapture"><Result>true</Result><Message>...</Message><Taken>12</Taken>...
+// with one element per extra field (CommandReply below reads it back).
+//
+// Commands and their attributes (all but GetStatus are control commands):
+//   GetStatus                                 device health (status()), recording, capture
+//   StartRecording [Transforms="A B"] [Prefix] a new sequence file (the default set otherwise)
+//   StopRecording                             File, Files, Frames, Dropped
+//   StartCapture Kind=pivot|axis|points Tool [Reference] [Poses]
+//                                             Reference defaults to Reference when the frame graph
+//                                             has it, else Tracker; Poses to 300/200/50
+//   GetCaptureProgress                        Taken, Wanted, Skipped, RotationSpreadDeg, ...
+//   StopCapture                               the result and its quality, kept pending; a refused
+//                                             capture (too little rotation, ...) replies false
+//                                             with the reason and leaves nothing pending
+//   AcceptCalibration                         writes the pending result as a new version
+//   SetRegistration TransformName=FromToTo Matrix="16 row-major numbers"
+//                                             sets and writes a registration (a new version)
+//   ReloadCalibration [File]                  reads the calibration file(s) again
+//
+// Control commands need the server's control secret in the COMMAND's metadata key
+// "ControlSecret" (compared in constant time). Without it, with a wrong one, or when the server
+// has no secret configured (then every control command is refused), the reply is false with the
+// reason and the refusal is logged with the client's address. GetStatus is answered without the
+// secret: it reads, it changes nothing, and monitoring tools need it.
+//
+// Commands are handled one at a time (a mutex); each runs on the calling client's thread.
+
+#include "core/transform_repository.h"
+#include "igtl/command_message.h"
+#include "igtl/message.h"
+#include "server/calibration_store.h"
+#include "server/capture/calibration_capture.h"
+#include "server/frame_bus.h"
+#include "server/network/igtl_server.h"
+#include "server/recording/recorder.h"
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace ostnav::server {
+
+inline constexpr std::string_view kControlSecretKey = "ControlSecret";
+
+struct CommandHandlerOptions {
+  std::optional<std::string> control_secret;  // ServerConfig::control_secret
+  std::function<std::string()> status;        // device health for GetStatus
+  std::filesystem::path captures_folder;      // capture sequence files go here (created)
+};
+
+// A reply read back (for clients, wizards and tests).
+struct CommandReply {
+  std::string name;  // the Name attribute
+  bool result = false;
+  std::string message;
+  std::map<std::string, std::string> fields;  // every other child element's text
+
+  // The field's text, or std::out_of_range naming it.
+  const std::string& Field(const std::string& key) const;
+};
+// Throws std::invalid_argument if `xml` is not a <Command> reply.
+CommandReply ParseCommandReply(std::string_view xml);
+
+class CommandHandler {
+ public:
+  using Callback =
+      std::function<std::string(const ClientInfo&, const igtl::Message&, const igtl::Command&)>;
+
+  // `recorder` may be null (then recording commands are refused, saying so). Everything passed
+  // must outlive the handler.
+  CommandHandler(FrameBus& bus, TransformRepository& repository, Recorder* recorder,
+                 CalibrationStore& store, CommandHandlerOptions options);
+  ~CommandHandler();  // ends a running capture
+  CommandHandler(const CommandHandler&) = delete;
+  CommandHandler& operator=(const CommandHandler&) = delete;
+
+  // IgtlServerHandlers::command: the secret is read from the message's metadata.
+  std::string Handle(const ClientInfo& client, const igtl::Message& message,
+                     const igtl::Command& command);
+  Callback AsCallback();
+
+  // The same on the text alone: `secret` as carried (nullopt: none); `client` names the caller
+  // in logs; `fallback_name` is used when the XML has no Name.
+  std::string HandleText(std::string_view xml, const std::optional<std::string>& secret,
+                         std::string_view client, std::string_view fallback_name = {});
+
+  bool capture_running() const;
+  bool has_pending_result() const;
+
+ private:
+  struct Request;
+  struct Reply;
+  Reply Dispatch(const Request& request);
+  Reply GetStatus();
+  Reply StartRecording(const Request& request);
+  Reply StopRecording();
+  Reply StartCapture(const Request& request);
+  Reply GetCaptureProgress();
+  Reply StopCapture();
+  Reply AcceptCalibration(const Request& request);
+  Reply SetRegistration(const Request& request);
+  Reply ReloadCalibration(const Request& request);
+  // Empty when the secret is right; otherwise why it is refused.
+  std::string SecretProblem(const std::optional<std::string>& secret) const;
+
+  FrameBus& bus_;
+  TransformRepository& repository_;
+  Recorder* recorder_;
+  CalibrationStore& store_;
+  CommandHandlerOptions options_;
+
+  mutable std::mutex mutex_;  // one command at a time
+  std::unique_ptr<CalibrationCapture> capture_;
+  FrameBus::Subscription capture_subscription_;
+  std::optional<CaptureResult> pending_;
+};
+
+// True if both are equal, in time that depends only on their lengths.
+bool ConstantTimeEquals(std::string_view a, std::string_view b);
+
+}  // namespace ostnav::server
