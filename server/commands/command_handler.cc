@@ -105,6 +105,25 @@ const std::string& CommandReply::Field(const std::string& key) const {
   return found->second;
 }
 
+std::string FormatCommandReply(std::string_view name, bool result, std::string_view message,
+                               const std::vector<std::pair<std::string, std::string>>& fields) {
+  tinyxml2::XMLDocument out;
+  tinyxml2::XMLElement* command = out.NewElement("Command");
+  command->SetAttribute("Name", std::string(name).c_str());
+  out.InsertFirstChild(command);
+  auto add = [&](const char* key, const std::string& text) {
+    tinyxml2::XMLElement* element = out.NewElement(key);
+    element->SetText(text.c_str());
+    command->InsertEndChild(element);
+  };
+  add("Result", Bool(result));
+  add("Message", std::string(message));
+  for (const auto& [key, value] : fields) add(key.c_str(), value);
+  tinyxml2::XMLPrinter printer(nullptr, /*compact=*/true);
+  out.Print(&printer);
+  return printer.CStr();
+}
+
 CommandReply ParseCommandReply(std::string_view xml) {
   tinyxml2::XMLDocument document;
   if (document.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
@@ -256,21 +275,7 @@ std::string CommandHandler::HandleText(std::string_view xml,
                                << ": false: " << reply.message);
   }
 
-  tinyxml2::XMLDocument out;
-  tinyxml2::XMLElement* command = out.NewElement("Command");
-  command->SetAttribute("Name", request.name.c_str());
-  out.InsertFirstChild(command);
-  auto add = [&](const char* key, const std::string& text) {
-    tinyxml2::XMLElement* element = out.NewElement(key);
-    element->SetText(text.c_str());
-    command->InsertEndChild(element);
-  };
-  add("Result", Bool(reply.result));
-  add("Message", reply.message);
-  for (const auto& [key, value] : reply.fields) add(key.c_str(), value);
-  tinyxml2::XMLPrinter printer(nullptr, /*compact=*/true);
-  out.Print(&printer);
-  return printer.CStr();
+  return FormatCommandReply(request.name, reply.result, reply.message, reply.fields);
 }
 
 CommandHandler::Reply CommandHandler::Dispatch(const Request& request) {

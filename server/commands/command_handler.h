@@ -51,6 +51,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace ostnav::server {
 
@@ -74,6 +76,10 @@ struct CommandReply {
 };
 // Throws std::invalid_argument if `xml` is not a <Command> reply.
 CommandReply ParseCommandReply(std::string_view xml);
+// The reply text as PlusServer words it: <Command Name=".."><Result>true|false</Result>
+// <Message>..</Message> and one element per field</Command>, escaped by tinyxml2.
+std::string FormatCommandReply(std::string_view name, bool result, std::string_view message,
+                               const std::vector<std::pair<std::string, std::string>>& fields = {});
 
 class CommandHandler {
  public:

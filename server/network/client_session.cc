@@ -10,6 +10,7 @@
 #include "igtl/text_encoding.h"
 #include "igtl/tracking_data_message.h"
 #include "igtl/transform_message.h"
+#include "server/commands/command_handler.h"
 #include "server/network/frame_encoding.h"
 
 #include <poll.h>
@@ -59,37 +60,6 @@ bool IsKnownType(std::string_view type) {
          type == igtl::kStopTrackingDataType || type == igtl::kRtsTrackingDataType ||
          type == igtl::kStatusType || type == igtl::kStringType || type == igtl::kCommandType ||
          type == igtl::kCommandReplyType || igtl::IsEmptyQueryType(type);
-}
-
-std::string XmlEscaped(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
-// An RTS_COMMAND text saying the command failed, as PlusServer words its replies.
-std::string CommandErrorText(std::string_view why) {
-  std::string text = "<Command><Result>false</Result><Message>";
-  text += XmlEscaped(why);
-  text += "</Message></Command>";
-  return text;
 }
 
 std::string Where(const ClientInfo& info) {
@@ -341,7 +311,7 @@ igtl::Message ClientSession::CommandReply(const igtl::Message& message,
   const std::uint64_t now = WireTimestamp(NowSeconds());
   igtl::Command reply{command.id, command.name, igtl::kEncodingUsAscii, {}};
   if (!services_.handlers->command) {
-    reply.text = CommandErrorText("this server takes no commands");
+    reply.text = FormatCommandReply(command.name, false, "this server takes no commands");
   } else {
     try {
       ClientInfo info = info_;
@@ -349,7 +319,7 @@ igtl::Message ClientSession::CommandReply(const igtl::Message& message,
       reply.text = services_.handlers->command(info, message, command);
     } catch (const std::exception& e) {
       OSTNAV_LOG_WARNING(Where(info_) << " COMMAND '" << command.name << "' failed: " << e.what());
-      reply.text = CommandErrorText(e.what());
+      reply.text = FormatCommandReply(command.name, false, e.what());
     }
   }
   if (!igtl::TextEncodingProblem(igtl::kEncodingUsAscii, reply.text).empty()) {
@@ -362,7 +332,7 @@ igtl::Message ClientSession::CommandReply(const igtl::Message& message,
     reply.encoding = igtl::kEncodingUsAscii;
     std::string why = "the reply cannot be sent: ";
     why += e.what();
-    reply.text = CommandErrorText(why);
+    reply.text = FormatCommandReply(command.name, false, why);
     return igtl::MakeCommandReplyMessage(message.device_name, reply, now, version);
   }
 }
