@@ -23,7 +23,7 @@ using namespace ostnav;
 struct Scene {
   sim::SimCamera camera = sim::MakeHdWebcam();
   server::CameraIntrinsics intrinsics;
-  std::vector<server::TagLayout> layouts;
+  std::vector<TagLayout> layouts;
   sim::RenderedFrame frame;
 };
 
@@ -47,14 +47,14 @@ const Scene& TheScene() {
                                    Pose(380, -150, 900, 15, 110)};
     int id = 0;
     for (int p = 0; p < 3; ++p) {
-      server::TagLayout layout;
+      TagLayout layout;
       layout.body = "Plate" + std::to_string(p);
       sim::SimTagBody body;
       body.name = layout.body;
       body.body_to_camera = plate_poses[p];
       for (double x : {-35.0, 35.0})
         for (double y : {-35.0, 35.0}) {
-          server::TagPlacement tag;
+          TagPlacement tag;
           tag.id = id++;
           tag.size_mm = 40;
           tag.tag_to_body.translation() = Eigen::Vector3d(x, y, 0);

@@ -15,6 +15,7 @@ add_library(ostnav_core
   byte_stream.cc
   tcp.cc
   usb_id.cc
+  tag_layout.cc
 )
 target_include_directories(ostnav_core PUBLIC ${OSTNAV_ROOT})
 target_link_libraries(ostnav_core

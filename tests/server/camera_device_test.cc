@@ -14,13 +14,13 @@
 namespace ostnav {
 namespace {
 
-server::TagLayout Plate() {
-  server::TagLayout layout;
+TagLayout Plate() {
+  TagLayout layout;
   layout.body = "Reference";
   int id = 20;
   for (double x : {-35.0, 35.0})
     for (double y : {-35.0, 35.0}) {
-      server::TagPlacement tag;
+      TagPlacement tag;
       tag.id = id++;
       tag.size_mm = 40;
       tag.tag_to_body.translation() = Eigen::Vector3d(x, y, 0);
@@ -33,7 +33,7 @@ server::TagLayout Plate() {
 // the whole image.
 class RenderedSource : public server::CameraFrameSource {
  public:
-  RenderedSource(const server::TagLayout& layout, Rigid3 truth, int frames, int occluded_from)
+  RenderedSource(const TagLayout& layout, Rigid3 truth, int frames, int occluded_from)
       : renderer_(camera_test::TestCamera()), frames_(frames), occluded_from_(occluded_from) {
     body_.name = layout.body;
     for (const auto& tag : layout.tags)

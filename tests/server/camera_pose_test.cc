@@ -21,13 +21,13 @@ using camera_test::TestCamera;
 using camera_test::TiltedPose;
 
 // A 120 mm plate with four 40 mm tags at (+-35, +-35) mm.
-server::TagLayout PlateLayout() {
-  server::TagLayout layout;
+TagLayout PlateLayout() {
+  TagLayout layout;
   layout.body = "Reference";
   int id = 10;
   for (double x : {-35.0, 35.0})
     for (double y : {-35.0, 35.0}) {
-      server::TagPlacement tag;
+      TagPlacement tag;
       tag.id = id++;
       tag.size_mm = 40;
       tag.tag_to_body = Rigid3::Identity();
@@ -37,7 +37,7 @@ server::TagLayout PlateLayout() {
   return layout;
 }
 
-sim::SimTagBody SimBodyOf(const server::TagLayout& layout, const Rigid3& body_to_camera) {
+sim::SimTagBody SimBodyOf(const TagLayout& layout, const Rigid3& body_to_camera) {
   sim::SimTagBody body;
   body.name = layout.body;
   for (const auto& tag : layout.tags) body.tags.push_back({tag.id, tag.size_mm, tag.tag_to_body});
@@ -48,7 +48,7 @@ sim::SimTagBody SimBodyOf(const server::TagLayout& layout, const Rigid3& body_to
 // Detections as the detector would give them: every corner projected with distortion and
 // displaced by N(0, sigma_px) per coordinate.
 std::vector<server::TagDetection> NoisyDetections(const sim::TagRenderer& camera,
-                                                  const server::TagLayout& layout,
+                                                  const TagLayout& layout,
                                                   const Rigid3& body_to_camera, double sigma_px,
                                                   std::mt19937_64& rng) {
   std::normal_distribution<double> noise(0, sigma_px);
@@ -74,7 +74,7 @@ double Nees(const Rigid3& truth, const Rigid3& estimate, const PoseCovariance& c
 TEST(CameraBodyPose, FourTagPlateIsAccurateAndItsCovarianceIsHonest) {
   const sim::TagRenderer camera(TestCamera());
   const server::CameraIntrinsics intrinsics = IntrinsicsOf(TestCamera());
-  const server::TagLayout layout = PlateLayout();
+  const TagLayout layout = PlateLayout();
   constexpr double kSigmaPx = 0.2;
   server::BodyPoseOptions options;
   options.tag.sigma_px = kSigmaPx;
@@ -102,7 +102,7 @@ TEST(CameraBodyPose, FourTagPlateIsAccurateAndItsCovarianceIsHonest) {
 TEST(CameraBodyPose, OneTagOfTheBodyStillGivesItsPoseAndAWrongIdIsIgnored) {
   const sim::TagRenderer camera(TestCamera());
   const server::CameraIntrinsics intrinsics = IntrinsicsOf(TestCamera());
-  const server::TagLayout layout = PlateLayout();
+  const TagLayout layout = PlateLayout();
   std::mt19937_64 rng(5);
   const Rigid3 truth = TiltedPose(500, 35, 20);
   auto detections = NoisyDetections(camera, layout, truth, 0.1, rng);
@@ -125,7 +125,7 @@ TEST(CameraBodyPose, RenderedImagesGivePoseWithinAMillimetreAndAnHonestCovarianc
   const sim::SimCamera sim_camera = TestCamera();
   sim::TagRenderer renderer(sim_camera);
   const server::CameraIntrinsics intrinsics = IntrinsicsOf(sim_camera);
-  const server::TagLayout layout = PlateLayout();
+  const TagLayout layout = PlateLayout();
   server::TagDetector detector;
   std::mt19937_64 rng(77);
   std::uniform_real_distribution<double> tilt(10, 45), azimuth(0, 360), distance(400, 700);
@@ -182,7 +182,7 @@ TEST(CameraBodyPose, RenderedImagesGivePoseWithinAMillimetreAndAnHonestCovarianc
 TEST(CameraFusion, ThreeCamerasFusedBeatEachCameraAloneWithAnHonestCovariance) {
   const sim::TagRenderer camera(TestCamera());
   const server::CameraIntrinsics intrinsics = IntrinsicsOf(TestCamera());
-  const server::TagLayout layout = PlateLayout();
+  const TagLayout layout = PlateLayout();
   constexpr double kSigmaPx = 0.25;
   server::BodyPoseOptions options;
   options.tag.sigma_px = kSigmaPx;

@@ -12,7 +12,7 @@
 #include "core/timed_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
 #include "server/devices/camera/tag_detector.h"
-#include "server/devices/camera/tag_layout.h"
+#include "core/tag_layout.h"
 #include "server/devices/camera/tag_pose.h"
 
 #include <optional>

@@ -12,7 +12,7 @@
 #include "server/devices/camera/body_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
 #include "server/devices/camera/tag_detector.h"
-#include "server/devices/camera/tag_layout.h"
+#include "core/tag_layout.h"
 #include "server/devices/device.h"
 
 #include <atomic>

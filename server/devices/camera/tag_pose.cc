@@ -46,12 +46,6 @@ std::vector<cv::Point2d> CvPixels(const std::vector<Eigen::Vector2d>& pixels) {
 
 }  // namespace
 
-std::array<Eigen::Vector3d, 4> TagCornersInTag(double tag_size_mm) {
-  const double h = tag_size_mm / 2;
-  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0),
-          Eigen::Vector3d(-h, -h, 0)};
-}
-
 double ReprojectionRms(const std::vector<Eigen::Vector3d>& object_points,
                        const std::vector<Eigen::Vector2d>& ideal_pixels,
                        const CameraIntrinsics& intrinsics, const Rigid3& object_to_camera) {

@@ -10,6 +10,7 @@
 // Near frontal views (tilt under about 10 degrees) are where the two poses look alike.
 
 #include "core/rigid_transform.h"
+#include "core/tag_layout.h"
 #include "core/timed_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
 
@@ -21,9 +22,7 @@
 
 namespace ostnav::server {
 
-// Corner i of the library's order in the tag frame (x right, y down the printed tag, z into it):
-// (-s/2, +s/2, 0), (+s/2, +s/2, 0), (+s/2, -s/2, 0), (-s/2, -s/2, 0) for tag size s (mm).
-std::array<Eigen::Vector3d, 4> TagCornersInTag(double tag_size_mm);
+using ostnav::TagCornersInTag;  // core/tag_layout.h: the corners in the tag frame
 
 struct TagPoseSolution {
   Rigid3 tag_to_camera = Rigid3::Identity();

@@ -4,17 +4,24 @@
 //   {"body": "Reference", "family": "tag36h11",
 //    "tags": [{"id": 3, "size_mm": 40, "translation_mm": [0, 0, 0],
 //              "rotation_deg": [0, 0, 0]}, ...]}   // rotation vector (axis * angle), degrees
+// The format is shared by the server (server/devices/camera) and the simulator (sim/camera).
 // Tag frames are the library's (x right, y down the printed tag, z into it; tag_pose.h).
 
 #include "core/rigid_transform.h"
 
 #include <Eigen/Core>
 
+#include <array>
+
 #include <filesystem>
 #include <string>
 #include <vector>
 
-namespace ostnav::server {
+namespace ostnav {
+
+// Corner i of the library's order in the tag frame (x right, y down the printed tag, z into it):
+// (-s/2, +s/2, 0), (+s/2, +s/2, 0), (+s/2, -s/2, 0), (-s/2, -s/2, 0) for tag size s (mm).
+std::array<Eigen::Vector3d, 4> TagCornersInTag(double tag_size_mm);
 
 struct TagPlacement {
   int id = 0;
@@ -36,4 +43,4 @@ struct TagLayout {
 TagLayout LoadTagLayout(const std::filesystem::path& file);
 TagLayout ParseTagLayout(const std::string& text, const std::filesystem::path& file);
 
-}  // namespace ostnav::server
+}  // namespace ostnav

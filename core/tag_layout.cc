@@ -1,11 +1,16 @@
-#include "server/devices/camera/tag_layout.h"
+#include "core/tag_layout.h"
 
 #include "core/config_reader.h"
-#include "server/devices/camera/tag_pose.h"
 
 #include <set>
 
-namespace ostnav::server {
+namespace ostnav {
+
+std::array<Eigen::Vector3d, 4> TagCornersInTag(double tag_size_mm) {
+  const double h = tag_size_mm / 2;
+  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0),
+          Eigen::Vector3d(-h, -h, 0)};
+}
 
 const TagPlacement* TagLayout::Find(int id) const {
   for (const TagPlacement& tag : tags)
@@ -61,4 +66,4 @@ TagLayout ParseTagLayout(const std::string& text, const std::filesystem::path& f
   return FromNode(ParseConfigText(text, file));
 }
 
-}  // namespace ostnav::server
+}  // namespace ostnav
