@@ -18,7 +18,8 @@ foreach(entry
     "preop|ostnav_preop"
     "igtl_server|ostnav_server"
     "hmd_render|ostnav_hmd_client"
-    "camera|ostnav_server")
+    "camera|ostnav_server"
+    "sim_camera|ostnav_sim")
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 library)

@@ -1,11 +1,13 @@
 // AprilTag camera pipeline cost per 1920x1080 frame: detection (decimation 2 and 3), detection +
 // body pose, detection only in regions around the tags' predicted positions (the ROI scheme that
 // keeps decimation-2 accuracy within budget: full-frame searches run at a lower rate to find new
-// tags), and the fusion of three cameras' estimates. Frames are rendered once by the simulator:
+// tags), the camera device's whole frame with and without the ROI scheduler on a moving
+// sequence, and the fusion of three cameras' estimates. Frames are rendered once by the simulator:
 // three 4-tag plates (40 mm tags) and six single 24 mm tags at 0.3-1 m, tilted 0-50 degrees.
 
 #include "core/pose_covariance.h"
 #include "server/devices/camera/body_pose.h"
+#include "server/devices/camera/camera_device.h"
 #include "server/devices/camera/camera_intrinsics.h"
 #include "server/devices/camera/pose_fusion.h"
 #include "server/devices/camera/tag_detector.h"
@@ -156,6 +158,106 @@ void BM_DetectAndPoseInPredictedRegions(benchmark::State& state) {
   state.counters["regions"] = static_cast<double>(regions.size());
 }
 BENCHMARK(BM_DetectAndPoseInPredictedRegions)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// The camera device's whole per-frame work (detection, every body's pose, the ROI scheduler)
+// on a moving 1080p sequence: the three plates and six single tags move 2 mm per frame, played
+// forth and back at 30 fps. Arg 1: regions around the predicted tags with a full-frame search
+// every 10 frames (the default); Arg 0: every frame a full-frame search. Both at decimation 2.
+struct Sequence {
+  std::vector<TagLayout> bodies;  // the plates and the single tags, all tracked
+  std::vector<server::CameraImage> frames;
+};
+
+const Sequence& TheSequence() {
+  static const Sequence sequence = [] {
+    Sequence q;
+    const Scene& scene = TheScene();
+    sim::TagRenderer renderer(scene.camera);
+    std::vector<sim::SimTagBody> bodies;
+    for (const TagLayout& layout : scene.layouts) {
+      sim::SimTagBody body;
+      body.name = layout.body;
+      for (const TagPlacement& tag : layout.tags)
+        body.tags.push_back({tag.id, tag.size_mm, tag.tag_to_body});
+      bodies.push_back(body);
+      q.bodies.push_back(layout);
+    }
+    // The same poses as the still scene, recovered from its ground truth (one tag per body).
+    std::vector<Rigid3> start;
+    for (const sim::SimTagBody& body : bodies)
+      for (const sim::TagTruth& truth : scene.frame.tags)
+        if (truth.id == body.tags[0].id)
+          start.push_back(truth.tag_to_camera * body.tags[0].tag_to_body.inverse());
+    for (const sim::TagTruth& truth : scene.frame.tags) {
+      if (truth.id < 100) continue;
+      TagLayout single;
+      single.body = "Single" + std::to_string(truth.id);
+      single.tags.push_back({truth.id, truth.size_mm, Rigid3::Identity()});
+      q.bodies.push_back(single);
+      sim::SimTagBody body;
+      body.name = single.body;
+      body.tags.push_back({truth.id, truth.size_mm, Rigid3::Identity()});
+      bodies.push_back(body);
+      start.push_back(truth.tag_to_camera);
+    }
+    constexpr int kFrames = 8;
+    for (int k = 0; k < kFrames; ++k) {
+      for (std::size_t b = 0; b < bodies.size(); ++b) {
+        bodies[b].body_to_camera = start[b];
+        bodies[b].body_to_camera.translation() += Eigen::Vector3d(2.0 * k, -1.0 * k, 0);
+      }
+      sim::RenderOptions options;
+      options.supersampling = 2;
+      options.seed = 40 + k;
+      const sim::RenderedFrame frame = renderer.Render(bodies, options);
+      server::CameraImage image;
+      image.width = frame.image.width;
+      image.height = frame.image.height;
+      image.pixels = frame.image.pixels;
+      q.frames.push_back(std::move(image));
+    }
+    return q;
+  }();
+  return sequence;
+}
+
+// No frames: the benchmark drives Process() itself.
+class NoSource : public server::CameraFrameSource {
+ public:
+  std::optional<server::CameraImage> Next() override { return std::nullopt; }
+  bool Finished() const override { return true; }
+};
+
+void BM_CameraDeviceFrame(benchmark::State& state) {
+  const Scene& scene = TheScene();
+  const Sequence& sequence = TheSequence();
+  server::CameraDeviceOptions options;
+  options.intrinsics = scene.intrinsics;
+  options.bodies = sequence.bodies;
+  options.roi.enabled = state.range(0) == 1;
+  server::CameraDevice device(options, std::make_unique<NoSource>());
+  std::vector<server::CameraImage> frames = sequence.frames;  // stamped as they are played
+  const int n = static_cast<int>(frames.size());
+  std::int64_t k = 0;
+  std::size_t ok = 0, samples = 0;
+  for (auto _ : state) {
+    // Forth and back: 0 1 ... n-1 n-2 ... 1 0 1 ...
+    const int period = 2 * (n - 1);
+    const int phase = static_cast<int>(k % period);
+    server::CameraImage& image = frames[phase < n ? phase : period - phase];
+    image.timestamp_s = static_cast<double>(k) / 30.0;
+    const server::DeviceFrame frame = device.Process(image);
+    for (const auto& sample : frame.samples) ok += sample.pose.ok();
+    samples += frame.samples.size();
+    ++k;
+  }
+  const server::RoiStatistics roi = device.roi().statistics();
+  state.counters["bodies_ok_fraction"] = samples ? static_cast<double>(ok) / samples : 0;
+  state.counters["full_frame_fraction"] =
+      roi.frames ? static_cast<double>(roi.full_frames) / roi.frames : 0;
+  state.counters["region_pixel_fraction"] = roi.region_pixel_fraction;
+}
+BENCHMARK(BM_CameraDeviceFrame)->ArgName("roi")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_FuseThreeCameras(benchmark::State& state) {
   std::vector<server::PoseEstimate> estimates(3);

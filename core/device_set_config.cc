@@ -195,6 +195,7 @@ NdiDeviceConfig ReadNdi(const ConfigNode& node) {
       node.Optional<std::string>("reply_format", "BX", OneOf({"BX", "TX"}));
   ndi.reply_format = reply_format == "TX" ? NdiReplyFormat::kTx : NdiReplyFormat::kBx;
   ndi.volume = node.Find<int>("volume", AtLeast(1));
+  ndi.marker_noise_rms_mm = node.Find<double>("marker_noise_rms_mm", Positive());
 
   if (node.Has("simulate")) {
     const ConfigNode simulate = node.Child("simulate");
@@ -223,7 +224,158 @@ ReplayDeviceConfig ReadReplay(const ConfigNode& node) {
   return replay;
 }
 
-DeviceConfig ReadDevice(const ConfigNode& node) {
+fs::path ExistingFolder(const ConfigNode& node) {
+  const fs::path path = node.ResolvePath(node.As<std::string>());
+  std::error_code error;
+  if (!fs::exists(path, error)) node.Fail("the folder " + path.string() + " does not exist");
+  if (!fs::is_directory(path, error)) node.Fail(path.string() + " is not a folder");
+  return path;
+}
+
+CameraSourceConfig ReadCameraSource(const ConfigNode& node) {
+  CameraSourceConfig source;
+  const std::string type =
+      node.Required<std::string>("type", OneOf({"v4l2", "video", "folder", "igtl"}));
+  if (type == "v4l2") {
+    source.type = CameraSourceType::kV4l2;
+    CameraV4l2Source v4l2;
+    v4l2.device = node.Optional<std::string>("device", v4l2.device, NotEmpty());
+    if (v4l2.device.front() != '/') {
+      node.FailAt("device",
+                  Quote(v4l2.device) + " is not a video device: expected a path like /dev/video0");
+    }
+    v4l2.width = node.Optional<int>("width", 0, InRange(1, 16384));
+    v4l2.height = node.Optional<int>("height", 0, InRange(1, 16384));
+    if ((v4l2.width == 0) != (v4l2.height == 0)) {
+      node.Fail("give both \"width\" and \"height\", or neither (the camera's own size)");
+    }
+    v4l2.fps = node.Optional<double>("fps", 0, InRange(0.1, 1000.0));
+    source.v4l2 = v4l2;
+  } else if (type == "video") {
+    source.type = CameraSourceType::kVideo;
+    CameraVideoSource video;
+    video.file = RequiredExistingFile(node, "file");
+    video.loop = node.Optional<bool>("loop", video.loop);
+    source.video = video;
+  } else if (type == "folder") {
+    source.type = CameraSourceType::kFolder;
+    CameraFolderSource folder;
+    folder.folder = ExistingFolder(node.Child("folder"));
+    folder.rate_hz = node.Optional<double>("rate_hz", folder.rate_hz, InRange(0.1, 1000.0));
+    folder.loop = node.Optional<bool>("loop", folder.loop);
+    source.folder = folder;
+  } else {
+    source.type = CameraSourceType::kIgtl;
+    CameraIgtlSource igtl;
+    igtl.host = node.Optional<std::string>("host", igtl.host, IsHost());
+    igtl.port = node.Optional<int>("port", igtl.port, InRange(1, 65535));
+    igtl.device_name =
+        node.Optional<std::string>("device_name", "", [](const std::string& value) -> std::string {
+          if (value.empty()) return "must not be empty";
+          if (value.size() > 20) return Quote(value) + " is longer than OpenIGTLink's 20 bytes";
+          return "";
+        });
+    source.igtl = igtl;
+  }
+  node.RejectUnknownKeys();
+  return source;
+}
+
+CameraDetectorConfig ReadCameraDetector(const ConfigNode& node) {
+  CameraDetectorConfig detector;
+  detector.family = node.Optional<std::string>(
+      "family", detector.family, OneOf({"tag36h11", "tag25h9", "tag16h5", "tagStandard41h12"}));
+  detector.decimate = node.Optional<double>("decimate", detector.decimate, InRange(1.0, 8.0));
+  detector.sigma = node.Optional<double>("sigma", detector.sigma, InRange(0.0, 10.0));
+  detector.refine_edges = node.Optional<bool>("refine_edges", detector.refine_edges);
+  node.RejectUnknownKeys();
+  return detector;
+}
+
+CameraRoiConfig ReadCameraRoi(const ConfigNode& node) {
+  CameraRoiConfig roi;
+  roi.enabled = node.Optional<bool>("enabled", roi.enabled);
+  roi.full_frame_every =
+      node.Optional<int>("full_frame_every", roi.full_frame_every, InRange(1, 1000));
+  roi.margin_px = node.Optional<int>("margin_px", roi.margin_px, InRange(0, 1000));
+  node.RejectUnknownKeys();
+  return roi;
+}
+
+// The source's own frame rate, when the config says it.
+std::optional<double> SourceRateHz(const CameraSourceConfig& source) {
+  if (source.v4l2 && source.v4l2->fps > 0) return source.v4l2->fps;
+  if (source.folder) return source.folder->rate_hz;
+  return std::nullopt;
+}
+
+CameraDeviceConfig ReadCamera(const ConfigNode& node, const std::string& device_name,
+                              std::vector<std::string>& warnings) {
+  CameraDeviceConfig camera;
+  camera.intrinsics = RequiredExistingFile(node, "intrinsics");
+  camera.camera_frame = node.Required<std::string>("camera_frame", IsToolFrameName());
+  camera.detector =
+      node.Has("detector") ? ReadCameraDetector(node.Child("detector")) : CameraDetectorConfig{};
+  camera.source = ReadCameraSource(node.Child("source"));
+  if (camera.source.igtl && camera.source.igtl->device_name.empty()) {
+    if (device_name.size() > 20) {
+      node.Child("source").Fail("the device name " + Quote(device_name) +
+                                " is longer than OpenIGTLink's 20 bytes: give \"device_name\"");
+    }
+    camera.source.igtl->device_name = device_name;
+  }
+
+  const ConfigNode bodies = node.Child("bodies");
+  std::map<std::string, std::string> body_paths;  // body name -> where it was given
+  std::map<int, std::string> tag_bodies;          // tag id -> the body carrying it
+  for (const ConfigNode& element : bodies.As<std::vector<ConfigNode>>()) {
+    const fs::path path = ExistingFile(element);
+    TagLayout layout = LoadTagLayout(path);  // its own errors name the layout file
+    const std::string problem = IsToolFrameName()(layout.body);
+    if (!problem.empty()) element.Fail(path.string() + ": body: " + problem);
+    if (layout.body == camera.camera_frame) {
+      element.Fail(path.string() + ": the body " + Quote(layout.body) +
+                   " has the camera's frame name");
+    }
+    if (layout.family != camera.detector.family) {
+      element.Fail(path.string() + ": the body's tags are " + layout.family +
+                   " but the detector looks for " + camera.detector.family +
+                   " (camera.detector.family)");
+    }
+    const auto [it, inserted] = body_paths.emplace(layout.body, element.path());
+    if (!inserted) {
+      element.Fail(path.string() + ": the body " + Quote(layout.body) + " is already given by " +
+                   it->second);
+    }
+    for (const TagPlacement& tag : layout.tags) {
+      const auto [other, fresh] = tag_bodies.emplace(tag.id, layout.body);
+      if (!fresh) {
+        element.Fail(path.string() + ": tag " + std::to_string(tag.id) + " is also on the body " +
+                     Quote(other->second) +
+                     ": a camera must tell its bodies apart by their tag ids");
+      }
+    }
+    camera.bodies.push_back(path);
+    camera.layouts.push_back(std::move(layout));
+  }
+  if (camera.bodies.empty()) bodies.Fail("a camera needs at least one body (a tag layout file)");
+
+  const std::optional<double> source_rate = SourceRateHz(camera.source);
+  camera.frame_rate_hz = node.Optional<double>(
+      "frame_rate_hz", source_rate.value_or(camera.frame_rate_hz), InRange(0.1, 1000.0));
+  if (source_rate && *source_rate < camera.frame_rate_hz) {
+    warnings.push_back("device " + Quote(device_name) + ": frame_rate_hz " +
+                       std::to_string(camera.frame_rate_hz) + " is above the source's " +
+                       std::to_string(*source_rate) + " Hz: poses will go MISSING between frames");
+  }
+  camera.pixel_noise_px =
+      node.Optional<double>("pixel_noise_px", camera.pixel_noise_px, InRange(0.001, 10.0));
+  camera.roi = node.Has("roi") ? ReadCameraRoi(node.Child("roi")) : CameraRoiConfig{};
+  node.RejectUnknownKeys();
+  return camera;
+}
+
+DeviceConfig ReadDevice(const ConfigNode& node, std::vector<std::string>& warnings) {
   DeviceConfig device;
   device.name = node.Required<std::string>("name", NotEmpty());
   const std::string type = node.Required<std::string>("type", OneOf({"ndi", "replay", "camera"}));
@@ -234,8 +386,8 @@ DeviceConfig ReadDevice(const ConfigNode& node) {
     device.type = DeviceType::kReplay;
     device.replay = ReadReplay(node);
   } else {
-    // Cameras (AprilTag) are the next device kind: read them here into a CameraDeviceConfig.
-    node.FailAt("type", "camera devices are not supported yet: use \"ndi\" or \"replay\"");
+    device.type = DeviceType::kCamera;
+    device.camera = ReadCamera(node.Required<ConfigNode>("camera"), device.name, warnings);
   }
   node.RejectUnknownKeys();
   return device;
@@ -276,6 +428,11 @@ ToolConfig ReadTool(const ConfigNode& node, const std::vector<DeviceConfig>& dev
     return hex2 ? std::string()
                 : Quote(value) + " is not a port handle: expected two hex digits, like \"0A\"";
   });
+  if (device->type == DeviceType::kCamera) {
+    node.FailAt("device", "device " + Quote(tool.device) +
+                              " is a camera: a camera's bodies come from its tag layouts "
+                              "(camera.bodies), not from tools");
+  }
   if (tool.port_handle && device->type != DeviceType::kNdi) {
     node.FailAt("port_handle",
                 "port handles are NDI's; device " + Quote(tool.device) + " is not an NDI tracker");
@@ -358,6 +515,42 @@ HmdCompensationConfig ReadHmd(const ConfigNode& node, const DeviceSetConfig& con
   return hmd;
 }
 
+// One fused output and its sources; `config` has its devices already.
+FusionConfig ReadFusion(const ConfigNode& node, const DeviceSetConfig& config) {
+  FusionConfig fusion;
+  fusion.output = ReadTransformName(node.Child("output"));
+  const ConfigNode sources = node.Child("sources");
+  std::map<std::string, std::string> source_paths;
+  for (const ConfigNode& element : sources.As<std::vector<ConfigNode>>()) {
+    FusionSourceConfig source;
+    source.device = element.Required<std::string>("device", NotEmpty());
+    if (config.FindDevice(source.device) == nullptr) {
+      std::string known;
+      for (const DeviceConfig& d : config.devices) {
+        known += known.empty() ? "" : ", ";
+        known += Quote(d.name);
+      }
+      element.FailAt("device",
+                     "no device is named " + Quote(source.device) + " (devices: " + known + ")");
+    }
+    source.transform = ReadTransformName(element.Child("transform"));
+    element.RejectUnknownKeys();
+    std::string key = source.device;
+    key += '/';
+    key += source.transform.ToString();
+    const auto [it, inserted] = source_paths.emplace(key, element.path());
+    if (!inserted) {
+      element.Fail("the source " + Quote(source.transform.ToString()) + " of device " +
+                   Quote(source.device) + " is already listed at " + it->second);
+    }
+    fusion.sources.push_back(std::move(source));
+  }
+  if (fusion.sources.empty()) sources.Fail("a fused output needs at least one source");
+  fusion.handover_s = node.Optional<double>("handover_s", fusion.handover_s, InRange(0.0, 60.0));
+  node.RejectUnknownKeys();
+  return fusion;
+}
+
 LogConfig ReadLog(const ConfigNode& node) {
   LogConfig log;
   log.level = LogLevelFromString(
@@ -378,7 +571,7 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
   const ConfigNode devices = root.Child("devices");
   std::map<std::string, std::string> device_paths;
   for (const ConfigNode& element : devices.As<std::vector<ConfigNode>>()) {
-    config.devices.push_back(ReadDevice(element));
+    config.devices.push_back(ReadDevice(element, config.warnings));
     const auto [it, inserted] = device_paths.emplace(config.devices.back().name, element.path());
     if (!inserted) {
       element.FailAt("name",
@@ -386,6 +579,18 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
     }
   }
   if (config.devices.empty()) devices.Fail("the device set needs at least one device");
+  // Two cameras with one frame name would feed the same <Body>To<Camera> transforms.
+  std::map<std::string, std::string> camera_frames;  // frame -> device name
+  for (std::size_t i = 0; i < config.devices.size(); ++i) {
+    const DeviceConfig& device = config.devices[i];
+    if (!device.camera) continue;
+    const auto [it, inserted] = camera_frames.emplace(device.camera->camera_frame, device.name);
+    if (!inserted) {
+      devices.As<std::vector<ConfigNode>>()[i].Child("camera").FailAt(
+          "camera_frame", "the frame " + Quote(it->first) + " is already the camera " +
+                              Quote(it->second) + "'s: give each camera its own frame");
+    }
+  }
 
   if (root.Has("tools")) {
     std::map<std::string, std::string> tool_paths;
@@ -424,6 +629,36 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
   }
   if (root.Has("hmd")) config.hmd = ReadHmd(root.Required<ConfigNode>("hmd"), config);
   if (root.Has("log")) config.log = ReadLog(root.Required<ConfigNode>("log"));
+  if (root.Has("fusion")) {
+    // Each output once, and each (device, transform) the source of one output only.
+    std::map<std::string, std::string> output_paths;
+    std::map<std::string, std::string> source_paths;
+    for (const ConfigNode& element : root.Child("fusion").As<std::vector<ConfigNode>>()) {
+      FusionConfig fusion = ReadFusion(element, config);
+      for (const std::string& name :
+           {fusion.output.ToString(), fusion.output.Inverse().ToString()}) {
+        const auto it = output_paths.find(name);
+        if (it != output_paths.end()) {
+          element.FailAt("output",
+                         Quote(fusion.output.ToString()) + " is already fused at " + it->second);
+        }
+      }
+      output_paths.emplace(fusion.output.ToString(), element.path());
+      for (std::size_t i = 0; i < fusion.sources.size(); ++i) {
+        std::string key = fusion.sources[i].device;
+        key += '/';
+        key += fusion.sources[i].transform.ToString();
+        const auto [it, inserted] = source_paths.emplace(key, element.path());
+        if (!inserted) {
+          element.Fail("sources[" + std::to_string(i) + "]: the source " +
+                       Quote(fusion.sources[i].transform.ToString()) + " of device " +
+                       Quote(fusion.sources[i].device) + " already feeds the output at " +
+                       it->second);
+        }
+      }
+      config.fusion.push_back(std::move(fusion));
+    }
+  }
   root.RejectUnknownKeys();
 
   // Allowed, but worth a second look.
@@ -471,6 +706,22 @@ const char* ToString(DeviceType type) {
       return "ndi";
     case DeviceType::kReplay:
       return "replay";
+    case DeviceType::kCamera:
+      return "camera";
+  }
+  return "?";
+}
+
+const char* ToString(CameraSourceType type) {
+  switch (type) {
+    case CameraSourceType::kV4l2:
+      return "v4l2";
+    case CameraSourceType::kVideo:
+      return "video";
+    case CameraSourceType::kFolder:
+      return "folder";
+    case CameraSourceType::kIgtl:
+      return "igtl";
   }
   return "?";
 }

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/logging.h"
+#include "core/tag_layout.h"
 #include "core/transform_name.h"
 #include "core/usb_id.h"
 
@@ -36,8 +37,8 @@ struct ServerConfig {
   IgtlHeaderVersion header_version = IgtlHeaderVersion::kAuto;
 };
 
-// Device kinds. Cameras (AprilTag) come later: add kCamera and a CameraDeviceConfig next to these.
-enum class DeviceType { kNdi, kReplay };
+// Device kinds: an NDI tracker, the replay of a recording, an AprilTag camera.
+enum class DeviceType { kNdi, kReplay, kCamera };
 
 enum class NdiModel { kVicra, kSpectra, kVega };
 enum class NdiTransport { kSerial, kTcp };
@@ -69,6 +70,9 @@ struct NdiDeviceConfig {
   NdiReplyFormat reply_format = NdiReplyFormat::kBx;
   std::optional<int> volume;  // 1-based measurement volume (VSEL); the device's default if unset
   std::optional<SimulationConfig> simulate;
+  // 3D RMS noise per marker, for the poses' covariance (ndi/marker_fit_covariance.h); the
+  // model's quoted accuracy if unset (Vicra and Spectra 0.25 mm, Vega 0.12 mm).
+  std::optional<double> marker_noise_rms_mm;
 };
 
 struct ReplayDeviceConfig {
@@ -77,11 +81,80 @@ struct ReplayDeviceConfig {
   bool loop = false;
 };
 
+// Where an AprilTag camera's frames come from (exactly one of the four is set).
+enum class CameraSourceType { kV4l2, kVideo, kFolder, kIgtl };
+
+// A camera on this machine, through OpenCV's V4L2 capture. 0: the camera's own setting.
+struct CameraV4l2Source {
+  std::string device = "/dev/video0";
+  int width = 0;
+  int height = 0;
+  double fps = 0;
+};
+
+// A video file (absolute, exists), played at its own frame rate.
+struct CameraVideoSource {
+  std::filesystem::path file;
+  bool loop = false;
+};
+
+// A folder of images (absolute, exists), taken in the order of their names at rate_hz.
+struct CameraFolderSource {
+  std::filesystem::path folder;
+  double rate_hz = 10;
+  bool loop = false;
+};
+
+// OpenIGTLink IMAGE messages from a sender (the virtual operating room) that this camera
+// connects to; only messages whose DEVICE_NAME is device_name are taken.
+struct CameraIgtlSource {
+  std::string host = "127.0.0.1";
+  int port = 18950;
+  std::string device_name;  // the camera device's name unless given
+};
+
+struct CameraSourceConfig {
+  CameraSourceType type = CameraSourceType::kV4l2;
+  std::optional<CameraV4l2Source> v4l2;
+  std::optional<CameraVideoSource> video;
+  std::optional<CameraFolderSource> folder;
+  std::optional<CameraIgtlSource> igtl;
+};
+
+// The apriltag library's options (server/devices/camera/tag_detector.h).
+struct CameraDetectorConfig {
+  std::string family = "tag36h11";
+  double decimate = 2;
+  double sigma = 0;
+  bool refine_edges = true;
+};
+
+// Detection in regions around the tags' predicted positions, with a full-frame search every
+// full_frame_every frames (and right after a body is lost) so new tags are found.
+struct CameraRoiConfig {
+  bool enabled = true;
+  int full_frame_every = 10;
+  int margin_px = 40;
+};
+
+struct CameraDeviceConfig {
+  std::filesystem::path intrinsics;           // the calibration JSON (absolute, exists)
+  std::string camera_frame;                   // a frame name: transforms are <Body>To<camera_frame>
+  std::vector<std::filesystem::path> bodies;  // core/tag_layout.h files (absolute, exist)
+  std::vector<TagLayout> layouts;             // the bodies' layouts, read and checked
+  CameraSourceConfig source;
+  double frame_rate_hz = 30;  // nominal rate: the validity window is two periods
+  CameraDetectorConfig detector;
+  double pixel_noise_px = 0.25;  // corner noise for the covariance (calibrated)
+  CameraRoiConfig roi;
+};
+
 struct DeviceConfig {
   std::string name;
   DeviceType type = DeviceType::kNdi;
   std::optional<NdiDeviceConfig> ndi;        // set exactly when type is kNdi
   std::optional<ReplayDeviceConfig> replay;  // set exactly when type is kReplay
+  std::optional<CameraDeviceConfig> camera;  // set exactly when type is kCamera
 };
 
 struct ToolConfig {
@@ -120,6 +193,24 @@ struct HmdCompensationConfig {
   }
 };
 
+// One tool seen by several sources (the NDI tracker and AprilTag cameras), fused by covariance
+// into one live transform (server/fusion.h). Each source is a live transform of a device; the
+// static calibrations must connect its frames to the output's (for a camera's
+// ReferenceTagsToCamA and the output ReferenceToTracker: ReferenceTagsToReference and
+// CamAToTracker). The sources are then not live transforms of their own in the repository.
+struct FusionSourceConfig {
+  std::string device;                         // the name of a device in DeviceSetConfig::devices
+  TransformName transform{"Body", "Camera"};  // one of its live transforms: "ReferenceTagsToCamA"
+};
+
+struct FusionConfig {
+  TransformName output{"Tool", "Tracker"};  // "ReferenceToTracker"
+  std::vector<FusionSourceConfig> sources;  // at least one; a (device, transform) once
+  // After a source is lost or comes back, the output eases from where it was to the new set's
+  // estimate with this time constant, so the switch does not jump; 0 switches at once.
+  double handover_s = 1.0;
+};
+
 struct LogConfig {
   LogLevel level = LogLevel::kInfo;
   std::optional<std::filesystem::path> file;  // absolute; also log there (appending)
@@ -135,6 +226,7 @@ struct DeviceSetConfig {
   std::optional<RecordingConfig> recording;
   std::optional<HmdCompensationConfig> hmd;  // B2, published after the publish list
   std::optional<LogConfig> log;
+  std::vector<FusionConfig> fusion;  // fused outputs (server/fusion.h); may be empty
   // Things that are allowed but probably not meant (also logged as warnings when loading).
   std::vector<std::string> warnings;
 
@@ -148,6 +240,7 @@ DeviceSetConfig LoadDeviceSetConfig(const std::filesystem::path& file);
 DeviceSetConfig ParseDeviceSetConfig(const std::string& text, const std::filesystem::path& file);
 
 const char* ToString(DeviceType type);
+const char* ToString(CameraSourceType type);
 const char* ToString(NdiModel model);
 const char* ToString(NdiTransport transport);
 const char* ToString(NdiReplyFormat format);

@@ -10,5 +10,7 @@ target_link_libraries(ostnav_server
 # model and PnP.
 target_link_libraries(ostnav_server PRIVATE apriltag::apriltag opencv_core opencv_imgproc
   opencv_calib3d)
+# Camera frame sources: V4L2 cameras and video files (videoio), image folders (imgcodecs).
+target_link_libraries(ostnav_server PRIVATE opencv_videoio opencv_imgcodecs)
 # PlusServer-style XML commands (commands/).
 target_link_libraries(ostnav_server PRIVATE tinyxml2::tinyxml2)

@@ -34,11 +34,17 @@ bool ShouldLogRefusal(std::uint64_t count) {
 }  // namespace
 
 TrackingServer::TrackingServer(const DeviceSetConfig& config, TrackingServerOptions options)
-    : config_(config), options_(std::move(options)), repository_(options_.repository) {
+    : config_(config),
+      options_(std::move(options)),
+      repository_(options_.repository),
+      fusion_(config_.fusion) {
   const std::string file = config_.file.string();
   for (const DeviceConfig& device_config : config_.devices) {
     try {
-      devices_.push_back(MakeDevice(device_config, config_, options_.devices));
+      std::unique_ptr<Device> device;
+      if (options_.make_device) device = options_.make_device(device_config);
+      devices_.push_back(device ? std::move(device)
+                                : MakeDevice(device_config, config_, options_.devices));
     } catch (const std::exception& e) {
       throw TrackingServerError(file + ": device \"" + device_config.name + "\": " + e.what());
     }
@@ -70,6 +76,11 @@ TrackingServer::TrackingServer(const DeviceSetConfig& config, TrackingServerOpti
     watchdog_window_s_ = watchdog_window_s_ == 0
                              ? spec.validity_window_s
                              : std::min(watchdog_window_s_, spec.validity_window_s);
+  }
+  try {
+    fusion_.Check(repository_);
+  } catch (const FusionError& e) {
+    throw TrackingServerError(file + ": " + e.what());
   }
   if (watchdog_window_s_ <= 0) watchdog_window_s_ = 1.0;  // statics only: a slow heartbeat
 
@@ -152,16 +163,18 @@ void TrackingServer::OnDeviceFrame(const DeviceFrame& frame) {
   std::lock_guard<std::mutex> lock(mutex_);
   for (const LiveSample& sample : frame.samples) {
     try {
-      TimedPose pose = fusion_.Fuse(frame.device, sample);
+      std::optional<LiveSample> output = fusion_.Fuse(frame.device, sample, repository_);
+      if (!output) continue;
+      TimedPose& pose = output->pose;
       // A device's "lost" report is stamped with the receive clock, which may lag the filtered
       // frame times a little: it carries no pose, so it goes in just after the latest sample.
-      const auto last = last_sample_s_.find(sample.transform_name);
+      const auto last = last_sample_s_.find(output->transform_name);
       if (!pose.ok() && last != last_sample_s_.end() && pose.timestamp_s <= last->second) {
         pose.timestamp_s = last->second + 1e-6;
       }
-      repository_.UpdateLive(sample.transform_name, pose);
+      repository_.UpdateLive(output->transform_name, pose);
       ++counters_.samples;
-      last_sample_s_[sample.transform_name] = pose.timestamp_s;
+      last_sample_s_[output->transform_name] = pose.timestamp_s;
     } catch (const std::exception& e) {
       ++counters_.refused_samples;
       if (ShouldLogRefusal(counters_.refused_samples)) {
@@ -170,9 +183,8 @@ void TrackingServer::OnDeviceFrame(const DeviceFrame& frame) {
                                      << " so far): " << e.what()
                                      << "; the transform is MISSING until the next good sample");
       }
-      if (last_sample_s_.contains(sample.transform_name)) {
-        MarkMissing(sample.transform_name, sample.pose.timestamp_s);
-      }
+      const std::string output = fusion_.OutputOf(frame.device, sample.transform_name);
+      if (last_sample_s_.contains(output)) MarkMissing(output, sample.pose.timestamp_s);
     }
   }
   PublishLocked(frame.device);

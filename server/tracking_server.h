@@ -10,12 +10,15 @@
 //
 // At construction: every device is made (server/devices/device_factory.h), the calibration files
 // are loaded into the repository (TransformRepository::LoadStatic), every device's live
-// transforms are declared through the fusion point (server/fusion.h: one source per transform),
-// and every published transform, and every input of B2, is checked to have a path in the frame
-// graph. Any problem throws TrackingServerError naming the config file, the field and the reason
-// (for a missing path: the transform and the frames it could not connect).
+// transforms go through the fusion point (server/fusion.h: a transform of one device passes
+// through; the config's "fusion" outputs are fused from their sources, whose calibration paths
+// are checked), the outputs are declared live, and every published transform, and every input
+// of B2, is checked to have a path in the frame graph. Any problem throws TrackingServerError
+// naming the config file, the field and the reason (for a missing path: the transform and the
+// frames it could not connect).
 //
-// Per device frame (on the device's thread): every sample goes into the repository (a sample
+// Per device frame (on the device's thread): every sample goes through the fusion point into
+// the repository as its output (a sample
 // the repository refuses, say a time that goes back, is counted and logged and its transform
 // marked MISSING, never left OK), then every published transform is computed with
 // repository.Get(name, now) and the frame is published. B2 (calibration/hmd_compensation.h),
@@ -35,6 +38,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -53,6 +57,10 @@ class TrackingServerError : public std::runtime_error {
 struct TrackingServerOptions {
   DeviceOptions devices;  // knobs the config does not hold (NDI timeouts, ostnav-sim's path)
   TransformRepositoryOptions repository;
+  // Makes the Device of a config entry in the factory's place when it returns one (nullptr: the
+  // factory, server/devices/device_factory.h). Tests stand a device whose output they know in
+  // for a config entry.
+  std::function<std::unique_ptr<Device>(const DeviceConfig&)> make_device;
 };
 
 struct TrackingServerCounters {

@@ -54,6 +54,9 @@ class NdiServer {
 
   // Seconds since the server started (the device's scenario time).
   double ScenarioTime() const;
+  // Scenario time 0 on the process clock (core/clock.h), for the simulated cameras
+  // (sim/camera_stream.h) to expose their frames on the same clock.
+  double StartSeconds() const { return start_s_; }
 
   // Counters (thread-safe).
   int clients_accepted() const { return clients_; }

@@ -7,6 +7,7 @@
 
 #include <cstdlib>
 #include <set>
+#include <stdexcept>
 
 #ifndef OSTNAV_SIM_SHARED_DIR
 #define OSTNAV_SIM_SHARED_DIR "../shared"
@@ -30,6 +31,27 @@ bool SimulatedTool::DisabledAt(double t) const {
 
 Rigid3 Scenario::ToolToTracker(std::size_t index, double t) const {
   return tracker_to_room.inverse() * tools.at(index).motion->ToolToTracker(t);
+}
+
+Rigid3 Scenario::ToolToRoom(std::string_view name, double t) const {
+  for (const std::vector<SimulatedTool>* list : {&tools, &camera_only_tools}) {
+    for (const SimulatedTool& tool : *list) {
+      if (tool.name == name) return tool.motion->ToolToTracker(t);  // the motion is ToolToRoom
+    }
+  }
+  throw std::out_of_range("the scenario has no tool named " + std::string(name));
+}
+
+Rigid3 Scenario::CameraToTracker(std::size_t index) const {
+  return tracker_to_room.inverse() * cameras.at(index).camera_to_room;
+}
+
+bool ScenarioOccluder::ActiveAt(double t) const {
+  if (during.empty()) return true;
+  for (const TimeInterval& interval : during) {
+    if (interval.Contains(t)) return true;
+  }
+  return false;
 }
 
 std::filesystem::path NdiToolDefinitionsDir() {
@@ -143,9 +165,25 @@ std::vector<TimeInterval> Intervals(const ConfigNode& node, const char* key) {
   return intervals;
 }
 
+bool IsCameraOnly(const ConfigNode& tool) {
+  return !tool.Has("rom") && !tool.Has("geometry");
+}
+
 SimulatedTool ParseTool(const ConfigNode& node) {
   SimulatedTool tool;
   tool.name = node.Required<std::string>("name", NotEmpty());
+  if (IsCameraOnly(node)) {  // seen by the cameras only: no markers, no NDI line of sight
+    for (const char* key : {"dropouts", "disabled"}) {
+      if (node.Has(key)) {
+        node.FailAt(key,
+                    "applies to NDI tools only; this tool has no \"rom\" or \"geometry\" "
+                    "(camera-only: hide it from a camera with the camera's occluders)");
+      }
+    }
+    tool.motion = ParseMotion(node.Required<ConfigNode>("motion"));
+    node.RejectUnknownKeys();
+    return tool;
+  }
   const bool has_rom = node.Has("rom");
   const bool has_geometry = node.Has("geometry");
   if (has_rom == has_geometry) node.Fail("needs exactly one of \"rom\" and \"geometry\"");
@@ -172,6 +210,101 @@ std::optional<TimeInterval> Interval(const ConfigNode& faults, std::string_view 
   return TimeInterval{at, at + seconds};
 }
 
+ScenarioCamera ParseCamera(const ConfigNode& node) {
+  ScenarioCamera camera;
+  camera.name = node.Required<std::string>("name", NotEmpty());
+  if (camera.name.size() > 20) {
+    node.FailAt("name", "at most 20 characters (the OpenIGTLink DEVICE_NAME of its images)");
+  }
+  camera.camera_to_room = Pose(node, "pose");
+  SimCamera& k = camera.intrinsics;
+  k.width = node.Required<int>("width", InRange(8, 65535));
+  k.height = node.Required<int>("height", InRange(8, 65535));
+  k.fx = node.Required<double>("fx", Positive());
+  k.fy = node.Required<double>("fy", Positive());
+  k.cx = node.Required<double>("cx");
+  k.cy = node.Required<double>("cy");
+  if (node.Has("distortion")) {
+    k.distortion = node.Required<std::vector<double>>("distortion");
+    const std::size_t n = k.distortion.size();
+    if (n != 4 && n != 5 && n != 8) {
+      node.FailAt("distortion", "expected 4, 5 or 8 OpenCV coefficients (k1, k2, p1, p2[, k3...])");
+    }
+  }
+  camera.rate_hz = node.Required<double>("rate_hz", InRange(0.1, 120.0));
+  camera.igtl_port = node.Required<int>("igtl_port", InRange(0, 65535));
+  camera.blur_px = node.Optional<double>("blur_px", camera.blur_px, InRange(0.0, 10.0));
+  camera.noise_grey = node.Optional<double>("noise_grey", camera.noise_grey, InRange(0.0, 100.0));
+  camera.exposure = node.Optional<double>("exposure", camera.exposure, InRange(0.01, 10.0));
+  if (node.Has("occluders")) {
+    for (const ConfigNode& item : node.Required<std::vector<ConfigNode>>("occluders")) {
+      ScenarioOccluder occluder;
+      const std::vector<double> rect = item.Required<std::vector<double>>("rect_px");
+      if (rect.size() != 4 || !(rect[0] < rect[2]) || !(rect[1] < rect[3])) {
+        item.FailAt("rect_px", "expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1");
+      }
+      occluder.rect.x0 = rect[0];
+      occluder.rect.y0 = rect[1];
+      occluder.rect.x1 = rect[2];
+      occluder.rect.y1 = rect[3];
+      occluder.rect.reflectance =
+          item.Optional<double>("reflectance", occluder.rect.reflectance, InRange(0.0, 1.0));
+      occluder.during = Intervals(item, "during");
+      item.RejectUnknownKeys();
+      camera.occluders.push_back(occluder);
+    }
+  }
+  node.RejectUnknownKeys();
+  return camera;
+}
+
+ScenarioTagBody ParseTagBody(const ConfigNode& node, const std::set<std::string>& tool_names) {
+  ScenarioTagBody body;
+  body.tool = node.Required<std::string>("tool", NotEmpty());
+  if (!tool_names.count(body.tool)) node.FailAt("tool", "no tool named " + body.tool);
+  const std::filesystem::path file = node.ResolvePath(node.Required<std::string>("layout"));
+  try {
+    body.layout = LoadTagLayout(file);
+  } catch (const std::exception& e) {
+    node.FailAt("layout", e.what());
+  }
+  if (node.Has("tags_to_tool")) body.tags_to_tool = Pose(node, "tags_to_tool");
+  node.RejectUnknownKeys();
+  return body;
+}
+
+void ParseCameras(const ConfigNode& root, Scenario& scenario) {
+  std::set<std::string> names;
+  for (const SimulatedTool& tool : scenario.tools) names.insert(tool.name);
+  for (const SimulatedTool& tool : scenario.camera_only_tools) names.insert(tool.name);
+  if (root.Has("cameras")) {
+    std::set<std::string> camera_names;
+    std::set<int> ports;
+    for (const ConfigNode& node : root.Required<std::vector<ConfigNode>>("cameras")) {
+      ScenarioCamera camera = ParseCamera(node);
+      if (!camera_names.insert(camera.name).second)
+        node.FailAt("name", "a second camera named " + camera.name);
+      if (names.count(camera.name))
+        node.FailAt("name", camera.name + " is also a tool's name; a frame needs one meaning");
+      if (camera.igtl_port != 0 && !ports.insert(camera.igtl_port).second)
+        node.FailAt("igtl_port", "a second camera on port " + std::to_string(camera.igtl_port));
+      scenario.cameras.push_back(std::move(camera));
+    }
+  }
+  if (root.Has("tag_bodies")) {
+    for (const ConfigNode& node : root.Required<std::vector<ConfigNode>>("tag_bodies")) {
+      ScenarioTagBody body = ParseTagBody(node, names);
+      if (!scenario.tag_bodies.empty() &&
+          body.layout.family != scenario.tag_bodies.front().layout.family) {
+        node.FailAt("layout", "tag family " + body.layout.family + " differs from " +
+                                  scenario.tag_bodies.front().layout.family +
+                                  " of the first tag body (one family per scenario)");
+      }
+      scenario.tag_bodies.push_back(std::move(body));
+    }
+  }
+}
+
 Scenario FromRoot(const ConfigNode& root) {
   Scenario scenario;
   const ConfigNode tracker = root.Required<ConfigNode>("tracker");
@@ -193,8 +326,13 @@ Scenario FromRoot(const ConfigNode& root) {
   for (const ConfigNode& node : root.Required<std::vector<ConfigNode>>("tools")) {
     SimulatedTool tool = ParseTool(node);
     if (!names.insert(tool.name).second) node.FailAt("name", "a second tool named " + tool.name);
-    scenario.tools.push_back(std::move(tool));
+    (IsCameraOnly(node) ? scenario.camera_only_tools : scenario.tools).push_back(std::move(tool));
   }
+  if (scenario.tools.empty() && !root.Required<std::vector<ConfigNode>>("tools").empty() &&
+      !root.Has("cameras")) {
+    root.FailAt("tools", "every tool is camera-only, but the scenario has no \"cameras\"");
+  }
+  ParseCameras(root, scenario);
   if (root.Has("faults")) {
     const ConfigNode faults = root.Required<ConfigNode>("faults");
     scenario.faults.bad_crc_fraction =

@@ -15,6 +15,8 @@
 //                "motion": {"type": "static", "pose": {...}},
 //                "dropouts": [[2.0, 3.5]],       optional: [start_s, end_s) hidden intervals
 //                "disabled": [[1.0, 2.0]]}],     optional: intervals its handle reports DISABLED
+//     "cameras": [...],                          optional: simulated cameras (below)
+//     "tag_bodies": [...],                       optional: AprilTags on tools (below)
 //     "faults": {"bad_crc_fraction": 0.1,        optional, of TX/BX replies
 //                "truncated_fraction": 0.05,     optional, of TX/BX replies
 //                "stall": {"at_s": 5, "seconds": 2},
@@ -34,9 +36,27 @@
 //
 // A relative .rom or geometry path is looked up beside the scenario file first, then in the
 // shared NDI tool definitions (NdiToolDefinitionsDir()).
+//
+// Cameras and tags. A tool with neither "rom" nor "geometry" is camera-only: the NDI device does
+// not know it (it is not in `tools`), only the cameras see its tags. Each camera:
+//   {"name": "CamA", "pose": {...},              CameraToRoom; the camera frame is OpenCV's
+//                                                (x right, y down, z forward, mm)
+//    "width": 1280, "height": 720, "fx": 1000, "fy": 1000, "cx": 639.5, "cy": 359.5,
+//    "distortion": [k1, k2, p1, p2, k3],         optional, OpenCV's order (default none)
+//    "rate_hz": 15, "igtl_port": 18950,          frames per second; OpenIGTLink IMAGE port
+//    "blur_px": 0.8, "noise_grey": 2, "exposure": 1.0,          optional (these defaults)
+//    "occluders": [{"rect_px": [x0, y0, x1, y1], "reflectance": 0.35,   optional
+//                   "during": [[start_s, end_s]]}]}              optional: default always
+// and each tag body, a core/tag_layout.h file carried by a tool (camera-only or not):
+//   {"tool": "Reference", "layout": "reference-tags.json",
+//    "tags_to_tool": {...}}                      optional pose: the layout's frame in the tool's
+// Layout paths are relative to the scenario file. All layouts use one tag family.
 
 #include "core/rigid_transform.h"
+#include "core/tag_layout.h"
 #include "ndi/tool_geometry.h"
+#include "sim/camera/sim_camera.h"
+#include "sim/camera/tag_renderer.h"
 #include "sim/motion.h"
 #include "sim/tracker_model.h"
 
@@ -78,16 +98,53 @@ struct FaultInjection {
   std::optional<TimeInterval> close;
 };
 
+// Something between a camera and the tags, as a pixel rectangle, during some intervals (always
+// when `during` is empty).
+struct ScenarioOccluder {
+  Occluder rect;
+  std::vector<TimeInterval> during;
+  bool ActiveAt(double t) const;
+};
+
+struct ScenarioCamera {
+  std::string name;  // "CamA": the truth transforms are <Tool>ToCamA, CamAToTracker
+  Rigid3 camera_to_room = Rigid3::Identity();
+  SimCamera intrinsics;
+  double rate_hz = 15;
+  int igtl_port = 18950;
+  double blur_px = 0.8;
+  double noise_grey = 2;
+  double exposure = 1.0;
+  std::vector<ScenarioOccluder> occluders;
+};
+
+// Tags carried by a tool: the layout's tags, placed in the tool frame by tags_to_tool.
+struct ScenarioTagBody {
+  std::string tool;  // a tool of `tools` or `camera_only_tools`
+  TagLayout layout;
+  Rigid3 tags_to_tool = Rigid3::Identity();  // the layout's frame in the tool's frame
+};
+
 struct Scenario {
   TrackerModel tracker = VicraModel();
   Rigid3 tracker_to_room = Rigid3::Identity();
-  std::vector<SimulatedTool> tools;
+  std::vector<SimulatedTool> tools;  // the tools the NDI device tracks
   FaultInjection faults;
   std::uint64_t seed = 1;
+  // Tools only the cameras see (no marker geometry; their dropouts and disabled are unused).
+  std::vector<SimulatedTool> camera_only_tools;
+  std::vector<ScenarioCamera> cameras;
+  std::vector<ScenarioTagBody> tag_bodies;
 
   // The true pose of tool `index` at scenario time t (seconds): inverse(TrackerToRoom) *
   // ToolToRoom(t).
   Rigid3 ToolToTracker(std::size_t index, double t) const;
+  // ToolToRoom(t) of any tool, NDI-tracked or camera-only, by name. Throws std::out_of_range
+  // for an unknown name.
+  Rigid3 ToolToRoom(std::string_view name, double t) const;
+  // The static pose of camera `index` in the tracker frame: inverse(TrackerToRoom) *
+  // CameraToRoom.
+  Rigid3 CameraToTracker(std::size_t index) const;
 };
 
 // The default scene: a Vicra, an 8700339 reference frame (static, 0.9 m in front of the

@@ -63,6 +63,11 @@ if(TARGET ostnav_server)
   # Driver tests talk to the simulator over real ptys and sockets, so they link it (tests may;
   # the libraries never do).
   ostnav_layer_tests(server ostnav_server ostnav_sim)
+  # The camera source tests write their videos and image folders with OpenCV (test data only).
+  if(TARGET server_tests)
+    target_link_libraries(server_tests PRIVATE opencv_core opencv_imgproc opencv_videoio
+      opencv_imgcodecs)
+  endif()
   # The tracking server tests start the simulator as a child process, as the demo does.
   if(TARGET ostnav-sim)
     add_dependencies(server_tests ostnav-sim)
@@ -81,12 +86,26 @@ if(TARGET ostnav_server)
 endif()
 if(TARGET ostnav_sim)
   ostnav_layer_tests(sim ostnav_sim)
+  # The camera stream tests detect the streamed tags with the server's detector (tests may link
+  # both; the libraries never do).
+  if(TARGET sim_tests AND TARGET ostnav_server)
+    target_link_libraries(sim_tests PRIVATE ostnav_server)
+  endif()
+  # The camera program test runs bin/ostnav-sim.
+  if(TARGET sim_tests AND TARGET ostnav-sim)
+    add_dependencies(sim_tests ostnav-sim)
+  endif()
 endif()
 if(TARGET ostnav_hmd_client)
-  ostnav_layer_tests(hmd_client ostnav_hmd_client)
+  # The prediction test moves the head with the simulator's motions (tests may link it).
+  ostnav_layer_tests(hmd_client ostnav_hmd_client ostnav_sim)
   # The program test runs ostnav-hmd as a real process.
   if(TARGET hmd_client_tests AND TARGET ostnav-hmd)
     add_dependencies(hmd_client_tests ostnav-hmd)
+  endif()
+  # The live test runs ostnav-hmd against ostnav-server (which starts ostnav-sim).
+  if(TARGET hmd_client_tests AND TARGET ostnav-server AND TARGET ostnav-sim)
+    add_dependencies(hmd_client_tests ostnav-server ostnav-sim)
   endif()
 endif()
 # The command-line programs, run as real processes from bin/ on files the tests write.
@@ -97,6 +116,37 @@ if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_s
   if(TARGET ostnav-verify)
     add_dependencies(tools_tests ostnav-verify)
   endif()
+endif()
+# The SPAAM wizard (ostnav-calibrate hmd) is driven in-process by its tests and run against a real
+# ostnav-server with the simulator (the scenario's volume is checked with sim/).
+if(TARGET tools_tests AND TARGET ostnav_hmd_wizard AND TARGET ostnav-server AND TARGET ostnav-sim)
+  target_link_libraries(tools_tests PRIVATE ostnav_hmd_wizard ostnav_sim)
+  add_dependencies(tools_tests ostnav-server ostnav-sim)
+endif()
+
+# The live wizards' tests (ostnav-calibrate live) run ostnav-server (which starts ostnav-sim) and
+# read its stream.
+if(TARGET tools_tests AND TARGET ostnav_igtl AND TARGET ostnav-server AND TARGET ostnav-sim)
+  target_link_libraries(tools_tests PRIVATE ostnav_igtl)
+  add_dependencies(tools_tests ostnav-server ostnav-sim)
+endif()
+
+# `make demo` as CI runs it (tools/demo.sh with a small DEMO_SECONDS, and Ctrl-C in the middle).
+# Its own executable so its tests run alone: the demo uses the fixed ports of configs/demo.json.
+if(TARGET ostnav-server AND TARGET ostnav-sim AND TARGET ostnav-verify)
+  add_executable(demo_tests tools/demo/demo_test.cc)
+  target_link_libraries(demo_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest
+    GTest::gtest_main Threads::Threads)
+  target_compile_definitions(demo_tests PRIVATE
+    OSTNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OSTNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  foreach(program ostnav-config ostnav-seq ostnav-sim-record ostnav-calibrate ostnav-ndi
+          ostnav-listen ostnav-hmd ostnav-demo-status)
+    if(TARGET ${program})
+      add_dependencies(demo_tests ${program})
+    endif()
+  endforeach()
+  add_dependencies(demo_tests ostnav-server ostnav-sim ostnav-verify)
+  gtest_discover_tests(demo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 150 RUN_SERIAL TRUE)
 endif()
 
 # libFuzzer target for the ndi/ decoders, only in a clang build configured with OSTNAV_FUZZ=ON
@@ -115,4 +165,16 @@ if(OSTNAV_FUZZ AND TARGET ostnav_ndi AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     COMMAND ndi_reply_fuzz -runs=200000 -dict=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/ndi_reply.dict
       ${CMAKE_CURRENT_BINARY_DIR}/ndi_reply_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/seeds)
   set_tests_properties(ndi_reply_fuzz PROPERTIES LABELS fuzz TIMEOUT 600)
+endif()
+# The camera calibration tests calibrate from boards rendered by the simulated camera.
+if(TARGET calibration_tests AND TARGET ostnav_sim)
+  target_link_libraries(calibration_tests PRIVATE ostnav_sim opencv_core opencv_calib3d)
+endif()
+# The camera, rig and hand-eye command-line tests write rendered images (sim/camera).
+if(TARGET tools_tests AND TARGET ostnav_sim)
+  target_link_libraries(tools_tests PRIVATE ostnav_sim opencv_core opencv_imgcodecs)
+endif()
+# The ostnav-tags test runs the built program on images rendered by the simulated camera.
+if(TARGET tools_tests AND TARGET ostnav-tags)
+  add_dependencies(tools_tests ostnav-tags)
 endif()

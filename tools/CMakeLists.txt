@@ -16,11 +16,33 @@ ostnav_program(ostnav-seq seq_main.cc ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-config config_main.cc ostnav_core)
 ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_calibration ostnav_registration ostnav_core
   nlohmann_json::nlohmann_json)
+# The SPAAM eye calibration wizard (ostnav-calibrate hmd): a library of its own so its tests can
+# drive it in-process; it needs the HMD client's screen and the OpenIGTLink client.
+if(TARGET ostnav-calibrate AND TARGET ostnav_hmd_client)
+  add_library(ostnav_hmd_wizard wizards/hmd_wizard.cc)
+  target_link_libraries(ostnav_hmd_wizard
+    PUBLIC ostnav_calibration ostnav_hmd_client ostnav_igtl ostnav_core)
+  target_link_libraries(ostnav-calibrate PRIVATE ostnav_hmd_wizard)
+  target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_HMD_WIZARD=1)
+endif()
+# The live wizards (ostnav-calibrate live pivot|axis|points|surface): a library of their own,
+# linked into ostnav-calibrate; they reach ostnav-server through its OpenIGTLink commands.
+if(TARGET ostnav-calibrate AND TARGET ostnav_server AND TARGET ostnav_igtl)
+  add_library(ostnav_live_wizards wizards/wizard_terminal.cc wizards/wizard_session.cc
+    wizards/live_wizard.cc wizards/fiducial_registration.cc wizards/pivot_wizard.cc
+    wizards/axis_wizard.cc wizards/points_wizard.cc wizards/surface_wizard.cc)
+  target_link_libraries(ostnav_live_wizards
+    PUBLIC ostnav_server ostnav_igtl ostnav_registration ostnav_calibration ostnav_core)
+  target_link_libraries(ostnav-calibrate PRIVATE ostnav_live_wizards)
+  target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_LIVE_WIZARDS=1)
+endif()
 ostnav_program(ostnav-sim-record sim_record_main.cc ostnav_sim ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-sim sim_main.cc ostnav_sim ostnav_ndi ostnav_core)
 ostnav_program(ostnav-ndi ndi_main.cc ostnav_server ostnav_core)
 ostnav_program(ostnav-server server_main.cc ostnav_server ostnav_core)
 ostnav_program(ostnav-listen listen_main.cc ostnav_igtl ostnav_core)
+# The live status line of `make demo` (tools/demo.sh): tools, rates, latency.
+ostnav_program(ostnav-demo-status demo_status_main.cc ostnav_igtl ostnav_core)
 ostnav_program(ostnav-hmd hmd_main.cc ostnav_hmd_client ostnav_core)
 ostnav_program(ostnav-preop preop_main.cc ostnav_preop ostnav_registration ostnav_core
   nlohmann_json::nlohmann_json)

@@ -15,12 +15,19 @@
 // with a warning; 1 any other error (a file that is missing, empty or cannot be parsed, a bad
 // command line, which also prints the usage).
 #include "calibration/axis_calibration.h"
+#include "calibration/calibration_board.h"
+#include "calibration/camera_calibration.h"
+#include "calibration/hand_eye.h"
 #include "calibration/pivot_calibration.h"
+#include "calibration/rig_calibration.h"
+#include "calibration/tag_corners.h"
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
 #include "core/sequence_file.h"
+#include "core/tag_layout.h"
 #include "core/timed_pose.h"
 #include "core/transform_name.h"
+#include "core/transform_repository.h"
 #include "registration/closest_point.h"
 #include "registration/icp.h"
 #include "registration/paired_point.h"
@@ -33,6 +40,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iomanip>
@@ -44,6 +52,13 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#ifdef OSTNAV_HMD_WIZARD
+#include "tools/wizards/hmd_wizard.h"
+#endif
+#ifdef OSTNAV_LIVE_WIZARDS
+#include "tools/wizards/live_wizards.h"
+#endif
 
 namespace {
 
@@ -70,6 +85,28 @@ constexpr const char* kUsage = R"(usage:
   ostnav-calibrate register-surface --points P.csv --surface S.stl [--initial T.txt] [--json]
       PointsToSurface by ICP onto a mesh (.stl .obj .ply .vtp .vtk); --initial is a file of 16
       row-major numbers (default: identity).
+  ostnav-calibrate live pivot|axis|points|surface --server HOST:PORT --secret-file F ...
+      live calibration wizards against ostnav-server (ostnav-calibrate live --help)
+  ostnav-calibrate hmd [options]
+      SPAAM eye calibration of an optical see-through HMD (ostnav-calibrate hmd --help)
+  ostnav-calibrate camera --images DIR --board BOARD --out FILE.json [--min-views 10]
+                          [--fix-k3] [--json]
+      camera intrinsics (fx fy cx cy, distortion k1 k2 p1 p2 k3, RMS and per-image reprojection
+      errors) from the images of DIR, saved to FILE.json (the previous version kept as FILE.json.N);
+      images where the board is not found are rejected by name. BOARD is one of
+        chessboard:COLSxROWS:SQUARE_MM          COLSxROWS inner corners
+        charuco:COLSxROWS:SQUARE_MM:MARKER_MM[:DICT]   squares; DICT default DICT_5X5_100
+        aprilgrid:COLSxROWS:TAG_MM:SPACING_MM   tag36h11 ids 0.. row by row
+  ostnav-calibrate rig --images DIR_A,DIR_B[,...] --intrinsics A.json,B.json[,...] --layout L.json
+                       --out RIG.json [--cameras CamA,CamB,...] [--rig-frame Rig] [--json]
+      extrinsics of a camera rig from images of a tag body (layout L.json) taken at the same
+      instants (the same file name in every folder): CamAToRig (identity: the rig frame is the
+      first camera's), CamBToRig, ... saved as static transforms in RIG.json.
+  ostnav-calibrate hand-eye --recording F.igs.mha --tracker ReferenceToTracker
+                            --camera ReferenceTagsToCamA [--out CamAToTracker.json] [--json]
+      where the camera is in the tracker's frame (CamAToTracker) and where the tags sit on the
+      marker body (ReferenceTagsToReference), from frames where both are OK (AX = YB, closed form
+      then Ceres), saved as static transforms; refuses too little or one-axis rotation.
   --frames A:B   inclusive and zero-based, as frame indices appear in sequence files
   --json         one JSON object on stdout instead of the table
 exit codes: 0 success; 2 refused input, with the reason on stderr (too little rotation, collinear
@@ -640,12 +677,384 @@ int RegisterSurface(const std::vector<std::string>& args) {
   return 0;
 }
 
+// ----------------------------------------------------------------------------------------------
+// camera, rig, hand-eye: calibrations of the AprilTag cameras
+
+// "a,b,c" -> {"a", "b", "c"}.
+std::vector<std::string> SplitList(const std::string& option, const std::string& text) {
+  std::vector<std::string> parts(1);
+  for (char c : text) {
+    if (c == ',') {
+      parts.emplace_back();
+    } else {
+      parts.back() += c;
+    }
+  }
+  for (const std::string& part : parts)
+    if (part.empty()) throw UsageError(option + " " + text + ": an empty item in the list");
+  return parts;
+}
+
+Json JsonPose(const Rigid3& transform) {
+  Json j;
+  j["matrix"] = JsonRowMajor(transform);
+  const ostnav::NdiPose ndi = ostnav::ToNdi(transform);
+  j["quaternion_wxyz"] = {ndi[0], ndi[1], ndi[2], ndi[3]};
+  j["translation_mm"] = {ndi[4], ndi[5], ndi[6]};
+  return j;
+}
+
+// The previous version's path, or "none".
+std::string KeptText(const std::optional<std::filesystem::path>& kept) {
+  return kept ? kept->string() : std::string("none (new file)");
+}
+
+int Camera(const std::vector<std::string>& args) {
+  namespace cal = ostnav::calibration;
+  const Arguments a(args, {"--images", "--board", "--out", "--min-views"}, {"--json", "--fix-k3"});
+  const std::string folder = a.Required("--images");
+  const std::string out = a.Required("--out");
+  cal::BoardSpec board;
+  try {
+    board = cal::ParseBoardSpec(a.Required("--board"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  cal::CameraCalibrationOptions options;
+  options.fix_k3 = a.Flag("--fix-k3");
+  if (const auto text = a.Get("--min-views")) {
+    const double n = ParseNumber("--min-views", *text);
+    if (n < 3 || n != std::floor(n)) throw UsageError("--min-views must be a whole number >= 3");
+    options.min_views = static_cast<int>(n);
+  }
+
+  const std::vector<std::filesystem::path> files = cal::ImageFilesIn(folder);
+  if (files.empty()) throw RefusedInput("camera: " + folder + " holds no image files");
+  const std::vector<Eigen::Vector3d> points = cal::BoardPoints(board);
+  std::vector<cal::CameraCalibrationView> views;
+  std::vector<std::pair<std::string, std::string>> rejected;  // image, reason
+  int width = 0, height = 0;
+  for (const std::filesystem::path& file : files) {
+    const std::string name = file.filename().string();
+    cal::GrayImage image;
+    try {
+      image = cal::ReadGrayImage(file);
+    } catch (const std::runtime_error&) {
+      rejected.emplace_back(name, "cannot be read as an image");
+      continue;
+    }
+    if (width == 0) {
+      width = image.width;
+      height = image.height;
+    }
+    if (image.width != width || image.height != height) {
+      rejected.emplace_back(name, "is " + std::to_string(image.width) + "x" +
+                                      std::to_string(image.height) + ", the first image " +
+                                      std::to_string(width) + "x" + std::to_string(height));
+      continue;
+    }
+    const cal::BoardObservation found = cal::DetectBoard(board, image);
+    if (!found.found) {
+      rejected.emplace_back(name, "board not found: " + found.reason);
+      continue;
+    }
+    cal::CameraCalibrationView view;
+    view.name = name;
+    for (std::size_t i = 0; i < found.point_ids.size(); ++i) {
+      view.board_points.push_back(points[found.point_ids[i]]);
+      view.pixels.push_back(found.pixels[i]);
+    }
+    views.push_back(std::move(view));
+  }
+  for (const auto& [name, reason] : rejected)
+    std::cerr << "ostnav-calibrate: camera: rejected " << name << ": " << reason << "\n";
+  if (width == 0) throw RefusedInput("camera: no image of " + folder + " can be read");
+
+  const cal::CameraCalibrationResult r = cal::CalibrateCamera(views, width, height, options);
+  const std::optional<std::filesystem::path> kept = cal::SaveIntrinsics(out, r);
+  if (a.Flag("--json")) {
+    Json j;
+    j["images"] = folder;
+    j["board"] = cal::ToString(board);
+    j["fx"] = r.camera.fx;
+    j["fy"] = r.camera.fy;
+    j["cx"] = r.camera.cx;
+    j["cy"] = r.camera.cy;
+    j["distortion"] = r.camera.distortion;
+    j["rms_px"] = r.rms_px;
+    j["per_image_px"] = r.per_image_px;
+    j["used_images"] = r.view_names;
+    j["width"] = width;
+    j["height"] = height;
+    Json rejections = Json::array();
+    for (const auto& [name, reason] : rejected)
+      rejections.push_back({{"image", name}, {"reason", reason}});
+    j["rejected"] = rejections;
+    j["tilt_spread_deg"] = r.tilt_spread_deg;
+    j["saved"] = out;
+    j["previous_kept_as"] = kept ? Json(kept->string()) : Json(nullptr);
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "camera calibration: " << views.size() << " of " << files.size() << " images of "
+              << folder << " with the board " << cal::ToString(board) << "\n";
+    Row("image size (px)", std::to_string(width) + " x " + std::to_string(height));
+    Row("fx, fy (px)", Fixed(r.camera.fx) + "  " + Fixed(r.camera.fy));
+    Row("cx, cy (px)", Fixed(r.camera.cx) + "  " + Fixed(r.camera.cy));
+    std::string distortion;
+    for (double k : r.camera.distortion) {
+      distortion += distortion.empty() ? "" : "  ";
+      distortion += Fixed(k, 6);
+    }
+    Row("distortion (k1 k2 p1 p2 k3)", distortion);
+    Row("RMS reprojection error (px)", Fixed(r.rms_px));
+    for (std::size_t v = 0; v < r.view_names.size(); ++v)
+      Row("  " + r.view_names[v] + " (px)", Fixed(r.per_image_px[v]));
+    Row("tilt spread (deg)", Fixed(r.tilt_spread_deg, 1));
+    for (const auto& [name, reason] : rejected) Row("rejected " + name, reason);
+    Row("saved", out + " (previous: " + KeptText(kept) + ")");
+  }
+  return 0;
+}
+
+int Rig(const std::vector<std::string>& args) {
+  namespace cal = ostnav::calibration;
+  const Arguments a(args,
+                    {"--images", "--intrinsics", "--layout", "--out", "--cameras", "--rig-frame"},
+                    {"--json"});
+  const std::vector<std::string> folders = SplitList("--images", a.Required("--images"));
+  const std::vector<std::string> intrinsic_files =
+      SplitList("--intrinsics", a.Required("--intrinsics"));
+  if (folders.size() != intrinsic_files.size())
+    throw UsageError("--images names " + std::to_string(folders.size()) +
+                     " folders but --intrinsics " + std::to_string(intrinsic_files.size()) +
+                     " files");
+  if (folders.size() < 2) throw UsageError("rig needs the images of at least two cameras");
+  std::vector<std::string> names;
+  if (const auto text = a.Get("--cameras")) {
+    names = SplitList("--cameras", *text);
+    if (names.size() != folders.size())
+      throw UsageError("--cameras names " + std::to_string(names.size()) + " cameras, --images " +
+                       std::to_string(folders.size()));
+  } else {
+    for (std::size_t c = 0; c < folders.size(); ++c)
+      names.push_back(std::string("Cam") + static_cast<char>('A' + c));
+  }
+  const std::string rig_frame = a.Get("--rig-frame").value_or("Rig");
+  const std::string out = a.Required("--out");
+  std::vector<ostnav::TransformName> camera_to_rig_names;
+  for (const std::string& name : names) {
+    try {
+      camera_to_rig_names.emplace_back(name, rig_frame);
+    } catch (const ostnav::TransformNameError& e) {
+      throw UsageError("--cameras / --rig-frame: " + std::string(e.what()));
+    }
+  }
+  const ostnav::TagLayout layout = ostnav::LoadTagLayout(a.Required("--layout"));
+  std::vector<cal::PinholeCamera> cameras;
+  for (const std::string& file : intrinsic_files) cameras.push_back(cal::LoadIntrinsics(file));
+
+  // Frames are synchronised by file name: the same name in every folder is the same instant.
+  std::map<std::string, int> frame_of_name;
+  std::vector<std::vector<std::filesystem::path>> files;
+  for (const std::string& folder : folders) {
+    files.push_back(cal::ImageFilesIn(folder));
+    for (const std::filesystem::path& file : files.back())
+      frame_of_name.emplace(file.filename().string(), 0);
+  }
+  int next = 0;
+  for (auto& [name, frame] : frame_of_name) frame = next++;
+  std::vector<cal::RigTagObservation> observations;
+  std::vector<int> images_with_tags(folders.size(), 0);
+  for (std::size_t c = 0; c < folders.size(); ++c) {
+    for (const std::filesystem::path& file : files[c]) {
+      const cal::GrayImage image = cal::ReadGrayImage(file);
+      bool any = false;
+      for (const cal::DetectedTag& tag : cal::DetectTagCorners(image.pixels.data(), image.width,
+                                                               image.height, layout.family, 2.0)) {
+        if (layout.Find(tag.id) == nullptr) continue;
+        observations.push_back({static_cast<int>(c), frame_of_name.at(file.filename().string()),
+                                tag.id, tag.corners_px});
+        any = true;
+      }
+      images_with_tags[c] += any ? 1 : 0;
+    }
+  }
+  const cal::RigCalibrationResult r = cal::CalibrateRig(cameras, layout, observations);
+
+  ostnav::TransformRepository repository;
+  for (std::size_t c = 0; c < cameras.size(); ++c)
+    repository.SetStatic(camera_to_rig_names[c].ToString(), r.cameras[c].camera_to_rig);
+  repository.SaveStatic(out, "ostnav-calibrate rig: " + std::to_string(frame_of_name.size()) +
+                                 " frames of " + layout.body + ", rig frame = " + names[0]);
+  if (a.Flag("--json")) {
+    Json j;
+    j["layout_body"] = layout.body;
+    j["frames"] = frame_of_name.size();
+    j["rms_px"] = r.rms_px;
+    j["converged"] = r.converged;
+    Json list = Json::array();
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      Json camera;
+      camera["name"] = camera_to_rig_names[c].ToString();
+      camera["images"] = folders[c];
+      camera["images_with_tags"] = images_with_tags[c];
+      camera["CameraToRig"] = JsonPose(r.cameras[c].camera_to_rig);
+      camera["pnp_average_CameraToRig"] = JsonPose(r.cameras[c].initial_camera_to_rig);
+      camera["rms_px"] = r.cameras[c].rms_px;
+      camera["corners"] = r.cameras[c].corners;
+      camera["outliers"] = r.cameras[c].outliers;
+      list.push_back(camera);
+    }
+    j["cameras"] = list;
+    j["saved"] = out;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "rig calibration: " << cameras.size() << " cameras, " << frame_of_name.size()
+              << " frames of " << layout.body << " (rig frame " << rig_frame << " = " << names[0]
+              << ")\n";
+    for (std::size_t c = 0; c < cameras.size(); ++c) {
+      RowMajorRows(camera_to_rig_names[c].ToString(), r.cameras[c].camera_to_rig);
+      Row("  reprojection RMS (px)", Fixed(r.cameras[c].rms_px));
+      Row("  outlier corners",
+          std::to_string(r.cameras[c].outliers) + " of " + std::to_string(r.cameras[c].corners));
+      Row("  images with tags",
+          std::to_string(images_with_tags[c]) + " of " + std::to_string(files[c].size()));
+    }
+    Row("RMS over every camera (px)", Fixed(r.rms_px));
+    Row("solver", r.solver_report);
+    Row("saved", out + " (previous versions kept as .N)");
+  }
+  if (!r.converged)
+    throw UntrustedResult("rig: the bundle adjustment did not converge: " + r.solver_report);
+  return 0;
+}
+
+int HandEye(const std::vector<std::string>& args) {
+  namespace cal = ostnav::calibration;
+  const Arguments a(args, {"--recording", "--tracker", "--camera", "--out"}, {"--json"});
+  const std::string recording = a.Required("--recording");
+  const std::string tracker = a.Required("--tracker");
+  const std::string camera = a.Required("--camera");
+  ostnav::TransformName tracker_name("A", "B"), camera_name("A", "B");
+  try {
+    tracker_name = ostnav::TransformName::Parse(tracker);
+    camera_name = ostnav::TransformName::Parse(camera);
+  } catch (const ostnav::TransformNameError& e) {
+    throw UsageError("--tracker / --camera: " + std::string(e.what()));
+  }
+  // MarkersToTracker_i * TagsToMarkers = CameraToTracker * TagsToCamera_i.
+  const ostnav::TransformName camera_to_tracker_name(camera_name.to(), tracker_name.to());
+  const ostnav::TransformName tags_to_markers_name(camera_name.from(), tracker_name.from());
+  const std::string out = a.Get("--out").value_or(camera_to_tracker_name.ToString() + ".json");
+
+  const ostnav::Sequence sequence = ostnav::ReadSequenceFile(recording);
+  std::vector<cal::HandEyePose> poses;
+  std::vector<std::size_t> frame_of_pose;
+  bool tracker_seen = false, camera_seen = false;
+  for (std::size_t f = 0; f < sequence.frames.size(); ++f) {
+    tracker_seen = tracker_seen || sequence.frames[f].FindTransform(tracker) != nullptr;
+    camera_seen = camera_seen || sequence.frames[f].FindTransform(camera) != nullptr;
+    const std::optional<Rigid3> markers_to_tracker = sequence.OkTransform(f, tracker);
+    const std::optional<Rigid3> tags_to_camera = sequence.OkTransform(f, camera);
+    if (!markers_to_tracker || !tags_to_camera) continue;
+    poses.push_back({*markers_to_tracker, *tags_to_camera});
+    frame_of_pose.push_back(f);
+  }
+  if (!tracker_seen || !camera_seen)
+    throw std::runtime_error(recording + ": no frame has a transform " +
+                             (tracker_seen ? camera : tracker));
+  const cal::HandEyeResult r = cal::CalibrateHandEye(poses);
+
+  ostnav::TransformRepository repository;
+  repository.SetStatic(camera_to_tracker_name.ToString(), r.camera_to_tracker);
+  repository.SetStatic(tags_to_markers_name.ToString(), r.tags_to_markers);
+  repository.SaveStatic(
+      out, "ostnav-calibrate hand-eye: " + std::to_string(poses.size()) + " poses of " + recording);
+  const Summary rotation = Summarize(r.rotation_residual_deg);
+  const Summary translation = Summarize(r.translation_residual_mm);
+  if (a.Flag("--json")) {
+    Json j;
+    j["recording"] = recording;
+    j["poses"] = poses.size();
+    j["skipped"] = sequence.frames.size() - poses.size();
+    j[camera_to_tracker_name.ToString()] = JsonPose(r.camera_to_tracker);
+    j[tags_to_markers_name.ToString()] = JsonPose(r.tags_to_markers);
+    j["closed_form_" + camera_to_tracker_name.ToString()] =
+        JsonPose(r.closed_form_camera_to_tracker);
+    j["rotation_residual_deg"] = r.rotation_residual_deg;
+    j["translation_residual_mm"] = r.translation_residual_mm;
+    j["rotation_rms_deg"] = r.rotation_rms_deg;
+    j["translation_rms_mm"] = r.translation_rms_mm;
+    Json outliers = Json::array();
+    for (std::size_t i = 0; i < poses.size(); ++i)
+      if (r.outlier[i]) outliers.push_back(frame_of_pose[i]);
+    j["outlier_frames"] = outliers;
+    j["rotation_range_deg"] = r.rotation_range_deg;
+    j["axis_spread_deg"] = r.axis_spread_deg;
+    j["saved"] = out;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "hand-eye calibration: " << tracker << " and " << camera << ", " << poses.size()
+              << " of " << sequence.frames.size() << " frames of " << recording << "\n";
+    RowMajorRows(camera_to_tracker_name.ToString(), r.camera_to_tracker);
+    RowMajorRows(tags_to_markers_name.ToString(), r.tags_to_markers);
+    Row("residual RMS over inliers",
+        Fixed(r.translation_rms_mm) + " mm  " + Fixed(r.rotation_rms_deg) + " deg");
+    Row("residuals median / 95% / max (mm)", Fixed(translation.median) + " / " +
+                                                 Fixed(translation.p95) + " / " +
+                                                 Fixed(translation.max));
+    Row("residuals median / 95% / max (deg)",
+        Fixed(rotation.median) + " / " + Fixed(rotation.p95) + " / " + Fixed(rotation.max));
+    Row("outlier poses", std::to_string(r.outlier_count));
+    Row("rotation range / axis spread (deg)",
+        Fixed(r.rotation_range_deg, 1) + " / " + Fixed(r.axis_spread_deg, 1));
+    Row("saved", out + " (previous versions kept as .N)");
+  }
+  return 0;
+}
+
+#ifdef OSTNAV_HMD_WIZARD
+// The SPAAM wizard lives in tools/wizards/hmd_wizard.h; this only maps its errors to ours.
+int Hmd(const std::vector<std::string>& args) {
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+    std::cout << "usage:\n" << ostnav::tools::kHmdWizardUsage;
+    return 0;
+  }
+  try {
+    ostnav::tools::RunHmdWizard(ostnav::tools::ParseHmdWizardArguments(args), std::cout);
+  } catch (const ostnav::tools::HmdWizardUsageError& e) {
+    throw UsageError(e.what());
+  }
+  return 0;
+}
+#endif
+
+#ifdef OSTNAV_LIVE_WIZARDS
+// The live wizards (tools/wizards/live_wizards.h) print their own errors and exit codes.
+int Live(const std::vector<std::string>& args) {
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+    std::cout << "usage:\n" << ostnav::wizards::kLiveUsage;
+    return 0;
+  }
+  return ostnav::wizards::RunLiveWizard(args, std::cin, std::cout, std::cerr);
+}
+#endif
+
 int Run(const std::string& command, const std::vector<std::string>& args) {
   static const std::map<std::string, std::function<int(const std::vector<std::string>&)>> commands =
       {{"pivot", Pivot},
+#ifdef OSTNAV_LIVE_WIZARDS
+       {"live", Live},
+#endif
+#ifdef OSTNAV_HMD_WIZARD
+       {"hmd", Hmd},
+#endif
        {"axis", Axis},
        {"register-points", RegisterPoints},
-       {"register-surface", RegisterSurface}};
+       {"register-surface", RegisterSurface},
+       {"camera", Camera},
+       {"rig", Rig},
+       {"hand-eye", HandEye}};
   const auto it = commands.find(command);
   if (it == commands.end()) throw UsageError("unknown subcommand '" + command + "'");
   return it->second(args);

@@ -77,6 +77,41 @@ void PrintDevice(const DeviceConfig& device) {
                 << ")";
     }
   }
+  if (device.camera) {
+    const CameraDeviceConfig& camera = *device.camera;
+    const CameraSourceConfig& source = camera.source;
+    std::cout << " " << camera.camera_frame << " from " << ToString(source.type);
+    if (source.v4l2) {
+      std::cout << " " << source.v4l2->device;
+      if (source.v4l2->width > 0)
+        std::cout << " " << source.v4l2->width << "x" << source.v4l2->height;
+      if (source.v4l2->fps > 0) std::cout << " at " << source.v4l2->fps << " fps";
+    }
+    if (source.video)
+      std::cout << " " << source.video->file.string() << (source.video->loop ? ", looping" : "");
+    if (source.folder) {
+      std::cout << " " << source.folder->folder.string() << " at " << source.folder->rate_hz
+                << " Hz" << (source.folder->loop ? ", looping" : "");
+    }
+    if (source.igtl) {
+      std::cout << " " << source.igtl->host << ":" << source.igtl->port << " (device "
+                << source.igtl->device_name << ")";
+    }
+    std::cout << ", " << camera.frame_rate_hz << " Hz, " << camera.detector.family << " decimate "
+              << camera.detector.decimate << ", ROI "
+              << (camera.roi.enabled
+                      ? "full frame every " + std::to_string(camera.roi.full_frame_every)
+                      : std::string("off"))
+              << "\n    intrinsics " << camera.intrinsics.string();
+    for (std::size_t i = 0; i < camera.layouts.size(); ++i) {
+      const TagLayout& layout = camera.layouts[i];
+      std::vector<std::string> ids;
+      for (const TagPlacement& tag : layout.tags) ids.push_back(std::to_string(tag.id));
+      std::cout << "\n    body " << layout.body << " (" << layout.body << "To"
+                << camera.camera_frame << "): tags " << Join(ids) << " from "
+                << camera.bodies[i].string();
+    }
+  }
   if (device.replay) {
     std::cout << " " << device.replay->file.string()
               << (device.replay->realtime ? ", real time" : ", as fast as possible")

@@ -1,7 +1,9 @@
-// ostnav-sim: the virtual operating room. For now one device: a simulated NDI Polaris/Vega that
-// speaks the Combined API over a pseudo-terminal or TCP.
+// ostnav-sim: the virtual operating room: a simulated NDI Polaris/Vega that speaks the Combined
+// API over a pseudo-terminal or TCP and, when the scenario has cameras, each camera streaming
+// OpenIGTLink IMAGE messages on 127.0.0.1:<igtl_port>, on the same scenario clock.
 //
 //   ostnav-sim ndi [--pty | --tcp [HOST:PORT]] [--scenario FILE] [--truth FILE.igs.mha]
+//                  [--camera-truth PREFIX] [--camera-supersampling N] [--no-cameras]
 //                  [--seconds N]
 //
 // The first line of stdout is where to connect: the pty slave path (/dev/pts/N) or HOST:PORT.
@@ -9,6 +11,7 @@
 // Exit codes: 0 ok, 1 a file or port that cannot be used, 2 a wrong command line.
 #include "core/config_reader.h"
 #include "core/logging.h"
+#include "sim/camera_stream.h"
 #include "sim/ndi_server.h"
 #include "sim/scenario.h"
 
@@ -16,17 +19,28 @@
 #include <chrono>
 #include <csignal>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
 constexpr const char* kUsage = R"(usage:
   ostnav-sim ndi [--pty | --tcp [HOST:PORT]] [--scenario FILE] [--truth FILE.igs.mha]
+                 [--camera-truth PREFIX] [--camera-supersampling N] [--no-cameras]
                  [--seconds N]
       serves a simulated NDI tracker; --pty (the default) prints the slave path on the first
       line of stdout, --tcp listens on HOST:PORT (default 127.0.0.1:8765). Without --scenario
       the default scene: a Vicra, an 8700339 reference and an 8700340 stylus.
+      A scenario with "cameras" also streams each camera as OpenIGTLink IMAGE messages (8-bit
+      grey, device name = camera, timestamp = exposure) on 127.0.0.1:<igtl_port>.
+      --truth FILE          the NDI ground truth (ToolToTracker per measurement)
+      --camera-truth PREFIX the camera ground truth, one file per camera:
+                            PREFIX<Camera>.igs.mha (<Tool>To<Camera> per frame, <Camera>ToTracker);
+                            default with --truth X.igs.mha: X-<Camera>.igs.mha
+      --camera-supersampling N  samples per pixel per axis (default 2)
+      --no-cameras          serve the NDI tracker only
   ostnav-sim --help
 exit codes: 0 ok, 1 bad scenario file or unusable port, 2 wrong command line
 )";
@@ -54,6 +68,9 @@ int main(int argc, char** argv) {
   sim::NdiServerOptions options;
   std::string scenario_file;
   double seconds = -1;
+  std::string camera_truth_prefix;
+  int supersampling = sim::kDefaultCameraSupersampling;
+  bool cameras = true;
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
     const bool has_value = i + 1 < argc && argv[i + 1][0] != '-';
@@ -77,6 +94,18 @@ int main(int argc, char** argv) {
       scenario_file = argv[++i];
     } else if (arg == "--truth" && has_value) {
       options.truth_path = argv[++i];
+    } else if (arg == "--camera-truth" && has_value) {
+      camera_truth_prefix = argv[++i];
+    } else if (arg == "--camera-supersampling" && has_value) {
+      try {
+        supersampling = std::stoi(argv[++i]);
+      } catch (const std::exception&) {
+        return UsageError("--camera-supersampling wants a whole number");
+      }
+      if (supersampling < 1 || supersampling > 16)
+        return UsageError("--camera-supersampling must be 1..16");
+    } else if (arg == "--no-cameras") {
+      cameras = false;
     } else if (arg == "--seconds" && has_value) {
       try {
         seconds = std::stod(argv[++i]);
@@ -93,9 +122,43 @@ int main(int argc, char** argv) {
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
     sim::NdiServer server(scenario, options);
+    // The cameras expose on the NDI server's scenario clock.
+    std::vector<std::unique_ptr<sim::CameraStream>> streams;
+    if (cameras && !scenario.cameras.empty()) {
+      if (camera_truth_prefix.empty() && options.truth_path) {
+        std::string truth = options.truth_path->string();
+        const std::string suffix = ".igs.mha";
+        if (truth.size() > suffix.size() &&
+            truth.compare(truth.size() - suffix.size(), suffix.size(), suffix) == 0) {
+          truth.resize(truth.size() - suffix.size());
+        }
+        camera_truth_prefix = truth + "-";
+      }
+      const auto shared = std::make_shared<const sim::Scenario>(scenario);
+      for (std::size_t c = 0; c < scenario.cameras.size(); ++c) {
+        sim::CameraStreamOptions camera_options;
+        camera_options.supersampling = supersampling;
+        if (!camera_truth_prefix.empty()) {
+          std::string path = camera_truth_prefix;
+          path += scenario.cameras[c].name;
+          path += ".igs.mha";
+          camera_options.truth_path = path;
+        }
+        streams.push_back(
+            std::make_unique<sim::CameraStream>(shared, c, server.StartSeconds(), camera_options));
+      }
+    }
     std::cout << server.address() << std::endl;  // the first line: where to connect
     while (!g_stop && (seconds < 0 || server.ScenarioTime() < seconds)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    for (auto& stream : streams) {
+      stream->Stop();
+      OSTNAV_LOG_INFO("ostnav-sim camera "
+                      << stream->name() << ": " << stream->frames_rendered() << " frames ("
+                      << stream->frames_skipped() << " skipped), " << stream->mean_render_ms()
+                      << " ms per frame (" << stream->mean_render_cpu_ms() << " ms CPU), "
+                      << stream->clients_accepted() << " clients");
     }
     server.Stop();
     OSTNAV_LOG_INFO("ostnav-sim ndi: stopped after " << server.ScenarioTime() << " s, "

@@ -417,10 +417,11 @@ TEST_F(DeviceSetConfigTest, TheOtherTransportsSettingsAreRefused) {
   EXPECT_EQ(error.reason(), "given, but transport is \"serial\"");
 }
 
-TEST_F(DeviceSetConfigTest, CameraDevicesAreNotSupportedYet) {
+// The camera section itself: tests/core/device_set_config_camera_test.cc.
+TEST_F(DeviceSetConfigTest, ACameraDeviceNeedsItsCameraSection) {
   const ConfigError error = Refused(R"({"devices": [{"name": "C", "type": "camera"}]})");
-  EXPECT_EQ(error.field_path(), "devices[0].type");
-  EXPECT_EQ(error.reason(), "camera devices are not supported yet: use \"ndi\" or \"replay\"");
+  EXPECT_EQ(error.field_path(), "devices[0].camera");
+  EXPECT_EQ(error.reason(), "required field is missing");
 }
 
 TEST_F(DeviceSetConfigTest, SerialSettingsAreChecked) {

@@ -373,8 +373,9 @@ TEST(TrackingServer, RefusesTwoDevicesFeedingOneTransform) {
     FAIL() << "accepted two sources of StylusToTracker";
   } catch (const TrackingServerError& e) {
     EXPECT_NE(std::string(e.what()).find("the live transform StylusToTracker is fed by two "
-                                         "devices, \"Polaris\" and \"Recording\": fusing two "
-                                         "sources of one tool is not supported yet"),
+                                         "devices, \"Polaris\" and \"Recording\": to fuse "
+                                         "them, list both as sources of one output in "
+                                         "\"fusion\""),
               std::string::npos)
         << e.what();
   }

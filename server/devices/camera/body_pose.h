@@ -9,10 +9,10 @@
 // The covariance comes from the reprojection Jacobian of all corners (reprojection_covariance.h).
 
 #include "core/rigid_transform.h"
+#include "core/tag_layout.h"
 #include "core/timed_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
 #include "server/devices/camera/tag_detector.h"
-#include "core/tag_layout.h"
 #include "server/devices/camera/tag_pose.h"
 
 #include <optional>

@@ -4,15 +4,23 @@
 // own detector, and delivers one pose per configured body: BodyToCamera ("ReferenceToCamera"),
 // with the covariance from the reprojection Jacobian in TimedPose::covariance.
 //
+// Validity window of every body's transform: two frame periods plus 50 ms for the detection.
+//
+// Most frames search only regions around the tracked bodies' tags, with a full-frame search every
+// few frames (roi_scheduler.h). When the source delivers no frame for a validity window (a camera
+// unplugged, a sender gone) or ends, every body is delivered MISSING at once, and Health says
+// what the source reports.
+//
 // Status per body and frame: OK when its pose was estimated and trusted; MISSING when no tag of
 // the body was seen (or the fit was refused); INVALID when only one tag was seen and its flip
 // could not be resolved (tag_pose.h). The previous OK pose of a body, if younger than
 // previous_pose_max_age_s, helps resolve a single tag's flip.
 
+#include "core/tag_layout.h"
 #include "server/devices/camera/body_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
+#include "server/devices/camera/roi_scheduler.h"
 #include "server/devices/camera/tag_detector.h"
-#include "core/tag_layout.h"
 #include "server/devices/device.h"
 
 #include <atomic>
@@ -20,6 +28,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,13 +43,25 @@ struct CameraImage {
   double timestamp_s = 0;
 };
 
-// Where frames come from. Next blocks until the next frame and must return within about one
-// frame period; nullopt means no frame now (a timeout) and Finished() says whether more may come.
+// A frame source that cannot be used (a video that cannot be read, a folder without images);
+// the message names the source and the reason.
+class CameraSourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Where frames come from (v4l2_source.h, video_file_source.h, image_folder_source.h,
+// igtl_image_source.h). Next blocks until the next frame and must return within about one
+// frame period; nullopt means no frame now (a timeout, a camera being reconnected) and
+// Finished() says whether more may come. Status() may be called from any thread.
 class CameraFrameSource {
  public:
   virtual ~CameraFrameSource() = default;
   virtual std::optional<CameraImage> Next() = 0;
   virtual bool Finished() const = 0;
+  // What the source is doing, for Health: "streaming /dev/video0", "cannot open ...: retry in
+  // 2 s (attempt 3 of 30)". Empty when there is nothing to say.
+  virtual std::string Status() const { return {}; }
 };
 
 struct CameraDeviceOptions {
@@ -52,6 +73,9 @@ struct CameraDeviceOptions {
   std::vector<TagLayout> bodies;
   double frame_rate_hz = 30;
   double previous_pose_max_age_s = 0.5;
+  // Detection in regions around the tracked bodies' tags (roi_scheduler.h). Its alignment_px
+  // is set from the detector's decimation.
+  RoiSchedulerOptions roi;
 };
 
 class CameraDevice : public Device {
@@ -71,14 +95,18 @@ class CameraDevice : public Device {
 
   // One frame through detection and pose, without the thread (what the thread does per frame).
   DeviceFrame Process(const CameraImage& image);
+  const RoiScheduler& roi() const { return roi_; }
 
  private:
   void Run();
   std::string TransformName(const TagLayout& body) const;
+  // Every body MISSING at time_s: when the source stalls or ends after OK poses, and on Stop.
+  void DeliverAllMissing(double time_s);
 
   CameraDeviceOptions options_;
   std::unique_ptr<CameraFrameSource> source_;
   TagDetector detector_;
+  RoiScheduler roi_;
   DeviceFrameCallback callback_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
@@ -86,7 +114,12 @@ class CameraDevice : public Device {
   std::atomic<std::uint64_t> frames_{0};
   std::atomic<std::uint64_t> tags_seen_{0};
   std::vector<std::optional<TimedPose>> last_ok_;  // per body, for the flip and the last frame
-  bool delivered_ok_ = false;
+  std::atomic<bool> delivered_ok_{false};          // since the last all-MISSING frame
+  double last_frame_s_ = 0;     // process clock when the last frame arrived (device thread)
+  double last_exposure_s_ = 0;  // its timestamp
+  std::atomic<bool> size_mismatch_logged_{false};  // frames not of the intrinsics' size
+  mutable std::mutex stats_mutex_;
+  RoiStatistics roi_statistics_;  // a copy for Health, under stats_mutex_
 };
 
 }  // namespace ostnav::server

@@ -6,6 +6,15 @@
 #include <stdexcept>
 
 namespace ostnav::server {
+namespace {
+
+// The commonly quoted 3D RMS accuracies per marker (as the simulator's tracker models).
+double MarkerNoiseRmsMm(const NdiDeviceConfig& ndi) {
+  if (ndi.marker_noise_rms_mm) return *ndi.marker_noise_rms_mm;
+  return ndi.model == NdiModel::kVega ? 0.12 : 0.25;
+}
+
+}  // namespace
 
 NdiDevice::NdiDevice(const DeviceConfig& config, const DeviceSetConfig& set,
                      NdiDeviceOptions options)
@@ -29,6 +38,13 @@ NdiDevice::NdiDevice(const DeviceConfig& config, const DeviceSetConfig& set,
                                  ? *tool_config->validity_s
                                  : default_window_s;
     live_.push_back(spec);
+    try {
+      fit_covariance_.emplace(tool.name, ndi::MarkerFitCovariance(tool.rom.geometry.markers_mm,
+                                                                  MarkerNoiseRmsMm(ndi_)));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("NDI device \"" + name_ + "\", tool \"" + tool.name +
+                                  "\": " + e.what());
+    }
   }
 }
 
@@ -76,6 +92,10 @@ void NdiDevice::Deliver(const std::vector<NdiToolMeasurement>& measurements) {
   frame.samples.reserve(measurements.size());
   for (const NdiToolMeasurement& m : measurements) {
     frame.samples.push_back({m.tool_name + "ToTracker", m.tool_to_tracker});
+    const auto fit = fit_covariance_.find(m.tool_name);
+    if (m.tool_to_tracker.ok() && fit != fit_covariance_.end()) {
+      frame.samples.back().pose.covariance = fit->second.InTracker(m.tool_to_tracker.transform);
+    }
     frame.host_receive_s = std::max(frame.host_receive_s, m.host_receive_s);
   }
   callback_(frame);

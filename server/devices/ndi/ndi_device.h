@@ -11,12 +11,18 @@
 // Validity window of each tool: its validity_s from the config, or two frame periods of the
 // model's rate plus a margin (Vicra 20 Hz: 2 x 50 ms + 50 ms = 150 ms), so that one dropped
 // frame is tolerated and two in a row make the tool MISSING.
+//
+// Every OK pose carries the covariance of its marker fit (ndi/marker_fit_covariance.h) from the
+// tool's geometry and the tracker's marker noise (the config's marker_noise_rms_mm, or the
+// model's quoted accuracy).
 
 #include "core/device_set_config.h"
+#include "ndi/marker_fit_covariance.h"
 #include "server/devices/device.h"
 #include "server/devices/ndi/ndi_tracker.h"
 #include "server/sim_process.h"
 
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -60,6 +66,9 @@ class NdiDevice : public Device {
   NdiDeviceConfig ndi_;
   std::vector<NdiToolDefinition> tools_;
   std::vector<LiveTransformSpec> live_;
+  // Per tool (by name): the covariance of its marker fit, given to every OK pose, so NDI poses
+  // can be fused with the cameras' by covariance (server/fusion.h).
+  std::map<std::string, ndi::MarkerFitCovariance> fit_covariance_;
   NdiDeviceOptions options_;
   DeviceFrameCallback callback_;
   mutable std::mutex mutex_;  // guards the two below against Health() from other threads
