@@ -1,13 +1,14 @@
 // HMD client rendering cost on Mesa (llvmpipe), offscreen: one stereo frame of a 500k-triangle
-// scene (build the DrawList from the transforms, render both eyes, wait for the GPU), and the
-// latency from a pose entering the client to the frame that uses it being drawn.
+// scene (predict the poses to the display time, build the DrawList, render both eyes, wait for
+// the GPU: HmdApp's frame path, hmd_client/frame_pipeline.h), and the latency from a pose
+// entering the client to the frame that uses it being drawn.
 //
 // Needs an X display; starts Xvfb itself when DISPLAY is unset. CPU time is the whole process's
 // (llvmpipe rasterises on its own threads).
 
 #include "core/transform_repository.h"
+#include "hmd_client/frame_pipeline.h"
 #include "hmd_client/gl_window.h"
-#include "hmd_client/live_transforms.h"
 #include "hmd_client/scene_frame.h"
 #include "hmd_client/scene_meshes.h"
 #include "hmd_client/shapes.h"
@@ -42,8 +43,7 @@ struct Bench {
   std::unique_ptr<GlWindow> window;
   std::unique_ptr<StereoRenderer> renderer;
   SceneConfig config = ParseSceneConfig(kScene, "/tmp/bench-scene.json");
-  TransformRepository repository;
-  std::unique_ptr<SceneFrameBuilder> builder;
+  std::unique_ptr<FramePipeline> pipeline;
   EyePair eyes;
   long long triangles = 0;
   double t = 0;
@@ -60,8 +60,10 @@ struct Bench {
     const registration::TriangleMesh heavy = SphereMesh(Eigen::Vector3d::Zero(), 80, 710);
     triangles = static_cast<long long>(heavy.triangles.size());
     ids.models[0] = renderer->AddMesh(GpuMesh::Triangles(heavy));
-    builder = std::make_unique<SceneFrameBuilder>(config, ids);
-    PrepareRepository(config, repository);
+    pipeline = std::make_unique<FramePipeline>(config, ids);
+    // The first frame compiles llvmpipe's shaders (seconds): not part of any frame's cost.
+    Feed();
+    Frame();
   }
 
   void Feed() {
@@ -71,16 +73,16 @@ struct Bench {
     pose.timestamp_s = t;
     pose.transform = FromRotationVector(Eigen::Vector3d(3.14159265358979, 0.01 * std::sin(t), 0),
                                         Eigen::Vector3d(0, 0, 450));
-    repository.UpdateLive("HMDToTracker", pose);
+    pipeline->AddSample("HMDToTracker", pose);
     pose.transform = Rigid3::Identity();
-    repository.UpdateLive("ReferenceToTracker", pose);
+    pipeline->AddSample("ReferenceToTracker", pose);
     pose.transform = Rigid3(Eigen::Translation3d(30, 30, 100));
-    repository.UpdateLive("StylusTipToReference", pose);
+    pipeline->AddSample("StylusTipToReference", pose);
   }
 
   void Frame() {
-    const SceneFrame frame = builder->Build(repository, t);
-    renderer->Render(frame.list, eyes);
+    const FramePipelineFrame frame = pipeline->Build(t);
+    renderer->Render(frame.scene.list, eyes);
     StereoRenderer::Finish();
   }
 };
@@ -103,8 +105,8 @@ BENCHMARK(BM_StereoFrame500kTriangles)
     ->UseRealTime()
     ->MinTime(3.0);
 
-// A pose enters the repository, and the frame built from it is drawn (glFinish): the client's
-// share of "pose received -> frame drawn" (the display's scan-out comes on top).
+// A pose enters the client (the predictor), and the frame built from it is drawn (glFinish): the
+// client's share of "pose received -> frame drawn" (the display's scan-out comes on top).
 void BM_PoseToFrameDrawn(benchmark::State& state) {
   Bench& bench = Shared();
   for (auto _ : state) {

@@ -298,6 +298,23 @@ SpaamResult SolveSpaam(const std::vector<SpaamAlignment>& alignments, const Spaa
   }
   result.rms_px = RmsOf(used_residuals);
   result.dlt_rms_px = RmsOf(used_dlt_residuals);
+  // The third row has unit length and points in front have w > 0: w is the depth in mm.
+  for (const SpaamAlignment& a : alignments) {
+    result.depth_mm.push_back(result.matrix.row(2).dot(a.point_in_hmd.homogeneous()));
+  }
+  if (options.min_depth_ratio > 0) {
+    const auto [nearest, farthest] =
+        std::minmax_element(result.depth_mm.begin(), result.depth_mm.end());
+    const double ratio = *farthest / *nearest;
+    if (!(ratio >= options.min_depth_ratio)) {
+      throw RefusedInput("SPAAM: the aligned points are all at about one depth (" +
+                         FormatShortest(std::round(*nearest)) + " to " +
+                         FormatShortest(std::round(*farthest)) + " mm from the eye, ratio " +
+                         FormatShortest(std::round(ratio * 100) / 100) + ", need " +
+                         FormatShortest(options.min_depth_ratio) +
+                         "); align near (about 250 mm) and far (arm's length)");
+    }
+  }
   result.outlier = std::move(outlier);
   result.outlier_count = outlier_count;
   return result;

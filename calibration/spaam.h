@@ -14,8 +14,9 @@
 //
 // Refused (RefusedInput, with a reason a technician can act on): fewer than 6 alignments (11
 // unknowns, 2 equations each), non-finite numbers, 3D points in (nearly) one plane (e.g. all at
-// one depth: the DLT is then degenerate), screen points on (nearly) one line, and alignments
-// that do not fit any camera with all of them in front.
+// one depth: the DLT is then degenerate), screen points on (nearly) one line, alignments that do
+// not fit any camera with all of them in front, and (with min_depth_ratio) too little spread in
+// depth.
 
 #include "core/refused_input.h"
 
@@ -54,6 +55,11 @@ struct SpaamOptions {
   // planar), and the same for the 2D pixels (below: collinear).
   double min_point_spread_ratio = 0.02;
   double min_pixel_spread_ratio = 0.02;
+  // Depth check after the solve (0 = off): the farthest alignment's depth along the eye's viewing
+  // axis over the nearest's must reach this. A session held at one distance (with the few
+  // percent a hand wanders) passes the plane test but leaves the focal length and the eye's
+  // distance poorly separated; the wizard asks for near and far (about 1.6).
+  double min_depth_ratio = 0;
 };
 
 struct SpaamResult {
@@ -68,6 +74,8 @@ struct SpaamResult {
   int used_alignments = 0;  // alignments the final matrix was solved from
   bool refined = false;
   std::string refinement_report;  // Ceres's one-line summary (empty without refinement)
+  // Depth of each alignment along the eye's viewing axis through `matrix` (mm, input order).
+  std::vector<double> depth_mm;
 };
 
 // Throws RefusedInput (see above).

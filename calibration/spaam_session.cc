@@ -94,6 +94,17 @@ bool SpaamSession::Undo() {
   return true;
 }
 
+void SpaamSession::Replace(int index, const Eigen::Vector3d& point_in_hmd) {
+  if (index < 0 || index >= accepted()) {
+    throw RefusedInput("SPAAM session: no alignment " + std::to_string(index) + " to redo (" +
+                       std::to_string(accepted()) + " taken)");
+  }
+  if (!point_in_hmd.allFinite()) {
+    throw RefusedInput("SPAAM session: the tracked point is not finite");
+  }
+  alignments_[static_cast<std::size_t>(index)].point_in_hmd = point_in_hmd;
+}
+
 bool SpaamSession::CanSolve() const {
   return accepted() >= std::max(6, options_.solve.min_alignments);
 }

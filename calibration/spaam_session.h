@@ -70,6 +70,9 @@ class SpaamSession {
   void Accept(const TimedPose& stylus_tip_to_tracker, const TimedPose& hmd_to_tracker);
   // Drops the last alignment (the user was not happy with it); false if there was none.
   bool Undo();
+  // Redoes alignment `index` (an outlier the user took again): the new tracked point for the same
+  // crosshair. Throws RefusedInput if there is no such alignment or the point is not finite.
+  void Replace(int index, const Eigen::Vector3d& point_in_hmd);
 
   int accepted() const { return static_cast<int>(alignments_.size()); }
   int total() const { return static_cast<int>(targets_.size()); }

@@ -19,7 +19,17 @@ DisplayPrediction::DisplayPrediction(const SceneConfig& config, PosePredictorOpt
 
 void DisplayPrediction::AddSample(const std::string& name, const TimedPose& sample) {
   const auto found = predictors_.find(name);
-  if (found != predictors_.end()) found->second.AddSample(sample);
+  if (found == predictors_.end()) return;
+  PosePredictor& predictor = found->second;
+  // A gap longer than the transform's horizon (the server went away and came back) is a loss:
+  // no velocity is estimated across it.
+  const auto previous = last_sample_s_.find(name);
+  if (previous != last_sample_s_.end() &&
+      sample.timestamp_s - previous->second > predictor.options().max_prediction_s) {
+    predictor.Reset();
+  }
+  last_sample_s_[name] = sample.timestamp_s;
+  predictor.AddSample(sample);
 }
 
 void DisplayPrediction::PublishAt(double display_time_s) {

@@ -22,7 +22,8 @@ class DisplayPrediction {
   DisplayPrediction(const SceneConfig& config, PosePredictorOptions::Method method,
                     TransformRepository& display_repository);
 
-  // A new received sample of the live transform `name` (ignored for other names).
+  // A new received sample of the live transform `name` (ignored for other names). After a gap
+  // longer than the transform's maximum age the predictor starts afresh.
   void AddSample(const std::string& name, const TimedPose& sample);
 
   // Publishes every transform's prediction at `display_time_s` (process clock, increasing).
@@ -31,6 +32,7 @@ class DisplayPrediction {
  private:
   TransformRepository& repository_;
   std::map<std::string, PosePredictor> predictors_;
+  std::map<std::string, double> last_sample_s_;  // newest sample time per name
   double last_published_s_ = -1e300;
 };
 

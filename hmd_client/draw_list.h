@@ -26,8 +26,21 @@ struct DrawItem {
   DrawStyle style = DrawStyle::kShaded;
 };
 
+// An uncertainty halo (hmd_client/uncertainty_halo.h): drawn per eye as the circle that holds the
+// true point's projection with 95 % probability, its radius from J C J^T through that eye's own
+// projection, with `label` (the 3-D bound in mm) beside it.
+struct HaloMark {
+  Eigen::Vector3d centre_in_hmd = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance_in_hmd = Eigen::Matrix3d::Zero();  // mm^2
+  std::string label;
+  Eigen::Vector4f colour{0.55f, 0.55f, 1.0f, 1.0f};
+};
+
 struct DrawList {
+  // Opaque items are drawn first; translucent ones (alpha < 1) after them, back to front for
+  // each eye.
   std::vector<DrawItem> items;
+  std::vector<HaloMark> halos;  // on top of the items, under the text
   // Red banner across the top of each eye when not empty: what is lost and why, one line each.
   std::vector<std::string> banner;
   // Lines of numbers under the banner (tip-to-target distance, angle, uncertainty).

@@ -179,4 +179,21 @@ Eigen::Vector2d GlWindowFromPixel(const Eigen::Vector2d& pixel, int height) {
   return {pixel.x() + 0.5, height - 0.5 - pixel.y()};
 }
 
+SpaamMatrix SpaamFromGl(const GlEyeMatrices& gl) {
+  // clip = P V p; window x = (x/w + 1) W / 2, pixel u = x_window - 0.5; window y likewise, and
+  // v = H - 0.5 - y_window. Multiplied through by w = clip.w, these are linear in clip.
+  const Eigen::Matrix4d clip_from_hmd = gl.projection * gl.view;
+  const double w = gl.width;
+  const double h = gl.height;
+  Eigen::Matrix3d pixel_from_clip;           // acting on (clip.x, clip.y, clip.w)
+  pixel_from_clip << w / 2, 0, w / 2 - 0.5,  //
+      0, -h / 2, h / 2 - 0.5,                //
+      0, 0, 1;
+  Eigen::Matrix<double, 3, 4> xyw;
+  xyw.row(0) = clip_from_hmd.row(0);
+  xyw.row(1) = clip_from_hmd.row(1);
+  xyw.row(2) = clip_from_hmd.row(3);
+  return pixel_from_clip * xyw;
+}
+
 }  // namespace ostnav

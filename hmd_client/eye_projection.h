@@ -109,6 +109,11 @@ struct GlWindowPoint {
 std::optional<GlWindowPoint> ProjectLikeGpu(const GlEyeMatrices& gl,
                                             const Eigen::Vector3d& point_in_hmd);
 
+// The 3x4 matrix G (HMD frame -> our pixels, w > 0 in front) that the GL matrices amount to:
+// ProjectWithSpaam(SpaamFromGl(gl), p) is the pixel where the GPU draws p. Lets the halo math
+// (hmd_client/uncertainty_halo.h) run on exactly the projection the renderer uses.
+SpaamMatrix SpaamFromGl(const GlEyeMatrices& gl);
+
 // GL window coordinates (origin at the bottom-left corner) -> our pixel (centres at integers,
 // origin top-left, v down), for a viewport of `height` pixels. And back.
 Eigen::Vector2d PixelFromGlWindow(const Eigen::Vector2d& window_xy, int height);

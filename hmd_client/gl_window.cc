@@ -45,6 +45,7 @@ GlWindow::GlWindow(const GlWindowOptions& options) {
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
   glfwWindowHint(GLFW_DOUBLEBUFFER, GLFW_TRUE);
+  glfwWindowHint(GLFW_STEREO, options.stereo ? GLFW_TRUE : GLFW_FALSE);
 
   GLFWmonitor* monitor = nullptr;
   int width = options.width;
@@ -63,10 +64,13 @@ GlWindow::GlWindow(const GlWindowOptions& options) {
     height = mode->height;
     glfwWindowHint(GLFW_REFRESH_RATE, mode->refreshRate);
   }
-  window_ = glfwCreateWindow(width, height, options.title.c_str(), monitor, nullptr);
+  GLFWwindow* share = options.share != nullptr ? options.share->window_ : nullptr;
+  window_ = glfwCreateWindow(width, height, options.title.c_str(), monitor, share);
   if (window_ == nullptr) {
     if (window_count == 0) glfwTerminate();
-    Fail("cannot create a window with an OpenGL 3.3 core context");
+    Fail(options.stereo ? "cannot create a window with an OpenGL 3.3 core context and "
+                          "quad-buffer stereo"
+                        : "cannot create a window with an OpenGL 3.3 core context");
   }
   ++window_count;
   glfwMakeContextCurrent(window_);

@@ -13,6 +13,8 @@ struct GLFWwindow;
 
 namespace ostnav::hmd {
 
+class GlWindow;
+
 class GlWindowError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -26,6 +28,11 @@ struct GlWindowOptions {
   bool fullscreen = false;
   int monitor = 0;  // which monitor for full screen (glfwGetMonitors order)
   bool vsync = true;
+  // Quad-buffer stereo (GLFW_STEREO: GL_BACK_LEFT and GL_BACK_RIGHT). A driver without it
+  // refuses the window: GlWindowError (hmd_client/display_output.h falls back).
+  bool stereo = false;
+  // Shares textures, buffers and programs with this window's context (one window per eye).
+  const GlWindow* share = nullptr;
 };
 
 class GlWindow {
@@ -49,6 +56,7 @@ class GlWindow {
   std::string Describe() const;
 
   GLFWwindow* handle() { return window_; }
+  const GLFWwindow* handle() const { return window_; }
 
  private:
   GLFWwindow* window_ = nullptr;

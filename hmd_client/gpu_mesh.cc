@@ -49,6 +49,16 @@ GpuMesh GpuMesh::Lines(const std::vector<std::pair<Eigen::Vector3d, Eigen::Vecto
 
 void GpuMesh::Upload(const std::vector<float>& position_normal,
                      const std::vector<unsigned>& indices) {
+  if (position_normal.size() >= 6) {
+    Eigen::Vector3d low = Eigen::Vector3d::Constant(1e300);
+    Eigen::Vector3d high = -low;
+    for (std::size_t i = 0; i + 2 < position_normal.size(); i += 6) {
+      const Eigen::Vector3d p(position_normal[i], position_normal[i + 1], position_normal[i + 2]);
+      low = low.cwiseMin(p);
+      high = high.cwiseMax(p);
+    }
+    centre_ = 0.5 * (low + high);
+  }
   glGenVertexArrays(1, &vertex_array_);
   glGenBuffers(1, &vertex_buffer_);
   glGenBuffers(1, &index_buffer_);
@@ -94,6 +104,7 @@ GpuMesh& GpuMesh::operator=(GpuMesh&& other) noexcept {
     index_buffer_ = std::exchange(other.index_buffer_, 0u);
     index_count_ = std::exchange(other.index_count_, 0);
     lines_ = other.lines_;
+    centre_ = other.centre_;
   }
   return *this;
 }

@@ -27,9 +27,12 @@ class GpuMesh {
   // Draws with the program in use (attribute 0: position, 1: normal).
   void Draw() const;
   int triangle_count() const { return lines_ ? 0 : index_count_ / 3; }
+  // The centre of the mesh's bounding box in its own frame (depth-sorting translucent meshes).
+  const Eigen::Vector3d& centre() const { return centre_; }
 
  private:
   GpuMesh() = default;
+  // Also sets centre_ from the positions (every sixth float starts one).
   void Upload(const std::vector<float>& position_normal, const std::vector<unsigned>& indices);
   void Release();
 
@@ -38,6 +41,7 @@ class GpuMesh {
   unsigned index_buffer_ = 0;
   int index_count_ = 0;
   bool lines_ = false;
+  Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace ostnav::hmd

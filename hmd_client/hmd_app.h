@@ -2,11 +2,16 @@
 // The HMD client program's main loop (tools/hmd_main.cc is the command line around it): a window,
 // the stereo renderer, the scene, and the live transforms from ostnav-server.
 //
-// Each frame: copy the newest transforms into the repository, build the frame's DrawList at the
-// display time (hmd_client/scene_frame.h), add the HUD line (pose age at display, frame rate) and
-// the "no connection" banner, render both eyes, show them (or keep them for a snapshot).
+// Each frame: hand the newly received transforms (stamped with their measurement times) to the
+// frame pipeline, which predicts them to the expected display time and builds the frame's
+// DrawList there (hmd_client/frame_pipeline.h); add the HUD line (pose age at display, frame
+// rate) and the "no connection" banner, render both eyes, show them on the display output
+// (hmd_client/display_output.h) or keep them for a snapshot. Connection changes and the
+// instrument's appearing and disappearing are logged as they happen.
 
 #include "core/transform_repository.h"
+#include "hmd_client/display_output.h"
+#include "hmd_client/frame_pipeline.h"
 #include "hmd_client/gl_window.h"
 #include "hmd_client/live_transforms.h"
 #include "hmd_client/scene_config.h"
@@ -15,6 +20,7 @@
 #include "igtl/transform_client.h"
 
 #include <atomic>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -32,6 +38,15 @@ struct HmdRunSummary {
   int frames = 0;
   bool connected_at_end = false;
   double mean_frame_cpu_ms = 0;  // CPU time of build + render per frame (wall clock, offscreen)
+  // Pose age at display (display time - measurement time of the oldest live pose in use) over
+  // the frames that had live poses; and the prediction that hid it from the picture.
+  double mean_pose_age_ms = 0;
+  double max_pose_age_ms = 0;
+  std::string prediction;         // "off", "constant_velocity" or "kalman"
+  double display_latency_ms = 0;  // how far ahead each pose was predicted
+  std::string display_mode;       // in use (quad_buffer may have fallen back to side_by_side)
+  int frames_without_connection = 0;
+  std::uint64_t connections = 0;  // connections made to the server (more than 1: reconnected)
 };
 
 class HmdApp {
@@ -49,10 +64,9 @@ class HmdApp {
   SceneConfig config_;
   HmdAppOptions options_;
   EyePair eyes_;
-  std::unique_ptr<GlWindow> window_;
+  std::unique_ptr<DisplayOutput> output_;
   std::unique_ptr<StereoRenderer> renderer_;
-  std::unique_ptr<SceneFrameBuilder> builder_;
-  TransformRepository repository_;
+  std::unique_ptr<FramePipeline> pipeline_;
   LiveTransformFeed feed_;
   std::unique_ptr<igtl::TransformClient> client_;
 };

@@ -3,6 +3,8 @@
 #include "core/clock.h"
 #include "core/logging.h"
 
+#include <algorithm>
+
 namespace ostnav::hmd {
 
 void PrepareRepository(const SceneConfig& config, TransformRepository& repository) {
@@ -47,6 +49,36 @@ int LiveTransformFeed::Update(const igtl::TransformClient& client,
     ++entered;
   }
   return entered;
+}
+
+std::vector<LiveTransformFeed::Sample> LiveTransformFeed::Take(
+    const igtl::TransformClient& client) {
+  std::vector<Sample> samples;
+  for (auto& [name, seen] : seen_) {
+    const std::optional<igtl::LatestTransform> latest = client.Latest(name);
+    if (!latest || latest->count == seen.count || latest->received_s <= seen.received_s) continue;
+    Sample sample;
+    sample.name = name;
+    sample.received_s = latest->received_s;
+    sample.measured.status = latest->transform.status;
+    try {
+      sample.measured.transform = FromMatrix(latest->transform.from_to_to);
+    } catch (const GeometryError& e) {
+      OSTNAV_LOG_WARNING("live transform " << name
+                                           << " is not rigid, shown as INVALID: " << e.what());
+      sample.measured.transform = Rigid3::Identity();
+      sample.measured.status = PoseStatus::kInvalid;
+    }
+    seen.measured_unix_s = latest->transform.timestamp != 0
+                               ? FromIgtlTimestamp(latest->transform.timestamp)
+                               : UnixSecondsFromProcessSeconds(latest->received_s);
+    sample.measured.timestamp_s =
+        std::min(ProcessSecondsFromUnixSeconds(seen.measured_unix_s), latest->received_s);
+    seen.count = latest->count;
+    seen.received_s = latest->received_s;
+    samples.push_back(std::move(sample));
+  }
+  return samples;
 }
 
 std::optional<double> LiveTransformFeed::OldestMeasurementAge(double now_s) const {

@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace ostnav::hmd {
 
@@ -29,6 +30,17 @@ class LiveTransformFeed {
   // Copies every transform that arrived since the last call from `client` into `repository`.
   // A matrix that is not rigid enters as INVALID (never drawn). Returns how many samples entered.
   int Update(const igtl::TransformClient& client, TransformRepository& repository);
+
+  // The transforms that arrived since the last call, each stamped with its measurement time on
+  // this machine's process clock (the server's timestamp converted; never later than its
+  // arrival, and the arrival time when the server sent none), for prediction
+  // (hmd_client/frame_pipeline.h). A matrix that is not rigid comes as INVALID.
+  struct Sample {
+    std::string name;
+    TimedPose measured;
+    double received_s = 0;  // process clock
+  };
+  std::vector<Sample> Take(const igtl::TransformClient& client);
 
   // Age (s) at `now_s` (process clock) of the oldest live measurement in use, from the server's
   // timestamps (OpenIGTLink 32.32, Unix time); nullopt before anything arrived.

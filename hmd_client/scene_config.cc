@@ -1,5 +1,7 @@
 #include "hmd_client/scene_config.h"
 
+#include "calibration/spaam_eyes.h"
+
 #include "core/config_reader.h"
 #include "core/transform_name.h"
 
@@ -59,6 +61,33 @@ SpaamMatrix ReadSpaam(const ConfigNode& node, std::string_view key) {
   return g;
 }
 
+// "spaam": {"file": "hmd-eyes.json"}: both eyes from the wizard's file (calibration/spaam_eyes.h),
+// for the display size this scene declares.
+void ReadSpaamFile(const ConfigNode& spaam, EyesConfig& eyes) {
+  const std::filesystem::path file = spaam.ResolvePath(spaam.Required<std::string>("file"));
+  SpaamEyes loaded;
+  try {
+    loaded = LoadSpaamEyes(file);
+  } catch (const ConfigError& e) {
+    spaam.FailAt("file", e.what());
+  } catch (const std::runtime_error& e) {
+    spaam.FailAt("file", e.what());
+  }
+  if (!loaded.left || !loaded.right) {
+    spaam.FailAt("file", file.string() + " holds only the " + (loaded.left ? "left" : "right") +
+                             " eye; calibrate the other (ostnav-calibrate hmd --eye " +
+                             (loaded.left ? "right" : "left") + ")");
+  }
+  if (loaded.width != eyes.width || loaded.height != eyes.height) {
+    spaam.FailAt("file", file.string() + " is for a " + std::to_string(loaded.width) + "x" +
+                             std::to_string(loaded.height) + " display, the scene's eyes are " +
+                             std::to_string(eyes.width) + "x" + std::to_string(eyes.height));
+  }
+  eyes.spaam_left = loaded.left->matrix;
+  eyes.spaam_right = loaded.right->matrix;
+  eyes.point_in_front_in_hmd = loaded.point_in_front_in_hmd;
+}
+
 std::string TransformNameCheck(const std::string& name) {
   try {
     TransformName::Parse(name);
@@ -81,8 +110,12 @@ EyesConfig ReadEyes(const ConfigNode& node) {
   if (eyes.far_mm <= eyes.near_mm) node.FailAt("far_mm", "must be larger than near_mm");
   if (node.Has("spaam")) {
     const ConfigNode spaam = node.Child("spaam");
-    eyes.spaam_left = ReadSpaam(spaam, "left");
-    eyes.spaam_right = ReadSpaam(spaam, "right");
+    if (spaam.Has("file")) {
+      ReadSpaamFile(spaam, eyes);  // what ostnav-calibrate hmd writes
+    } else {
+      eyes.spaam_left = ReadSpaam(spaam, "left");
+      eyes.spaam_right = ReadSpaam(spaam, "right");
+    }
     if (spaam.Has("point_in_front_in_hmd")) {
       eyes.point_in_front_in_hmd = ReadVector3(spaam, "point_in_front_in_hmd");
     }
@@ -174,6 +207,12 @@ SceneConfig ReadScene(const ConfigNode& root) {
   }
   if (root.Has("display")) {
     const ConfigNode display = root.Child("display");
+    const std::string mode = display.Optional<std::string>(
+        "mode", "side_by_side", OneOf({"side_by_side", "window_per_eye", "quad_buffer"}));
+    scene.display.mode = mode == "window_per_eye" ? DisplayMode::kWindowPerEye
+                         : mode == "quad_buffer"  ? DisplayMode::kQuadBuffer
+                                                  : DisplayMode::kSideBySide;
+    scene.display.right_monitor = display.Optional<int>("right_monitor", 1, AtLeast(0));
     scene.display.fullscreen = display.Optional<bool>("fullscreen", false);
     scene.display.monitor = display.Optional<int>("monitor", 0, AtLeast(0));
     scene.display.vsync = display.Optional<bool>("vsync", true);
@@ -230,11 +269,47 @@ SceneConfig ReadScene(const ConfigNode& root) {
         node.Optional<double>("registration_tre_rms_mm", 0.0, InRange(0.0, 100.0));
     node.RejectUnknownKeys();
   }
+  if (root.Has("prediction")) {
+    const ConfigNode node = root.Child("prediction");
+    const std::string method = node.Optional<std::string>(
+        "method", "constant_velocity", OneOf({"off", "constant_velocity", "kalman"}));
+    scene.prediction.method = method == "off" ? PosePredictorOptions::Method::kOff
+                              : method == "kalman"
+                                  ? PosePredictorOptions::Method::kKalman
+                                  : PosePredictorOptions::Method::kConstantVelocity;
+    scene.prediction.display_latency_s = node.Optional<double>(
+        "display_latency_s", scene.prediction.display_latency_s, InRange(0.0, 0.2));
+    node.RejectUnknownKeys();
+  }
   root.RejectUnknownKeys();
   return scene;
 }
 
 }  // namespace
+
+const char* ToString(DisplayMode mode) {
+  switch (mode) {
+    case DisplayMode::kSideBySide:
+      return "side_by_side";
+    case DisplayMode::kWindowPerEye:
+      return "window_per_eye";
+    case DisplayMode::kQuadBuffer:
+      return "quad_buffer";
+  }
+  return "?";
+}
+
+const char* ToString(PosePredictorOptions::Method method) {
+  switch (method) {
+    case PosePredictorOptions::Method::kOff:
+      return "off";
+    case PosePredictorOptions::Method::kConstantVelocity:
+      return "constant_velocity";
+    case PosePredictorOptions::Method::kKalman:
+      return "kalman";
+  }
+  return "?";
+}
 
 SceneConfig LoadSceneConfig(const std::filesystem::path& file) {
   return ReadScene(LoadConfigFile(file));

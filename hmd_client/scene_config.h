@@ -18,6 +18,7 @@
 
 #include "core/rigid_transform.h"
 #include "hmd_client/eye_projection.h"
+#include "hmd_client/pose_predictor.h"
 #include "hmd_client/stereo_renderer.h"
 
 #include <Eigen/Core>
@@ -34,9 +35,19 @@ struct ServerConfig {
   int port = 18944;
 };
 
+// How the two eyes reach the HMD's displays (hmd_client/display_output.h):
+//   side_by_side    one window, the left eye in its left half (most HMDs take this as one display)
+//   window_per_eye  one window per eye (an HMD seen as two monitors: "monitor", "right_monitor")
+//   quad_buffer     one window with OpenGL's left and right back buffers, where the driver offers
+//                   it (GLFW_STEREO); otherwise side_by_side, with a log line saying so
+enum class DisplayMode { kSideBySide, kWindowPerEye, kQuadBuffer };
+const char* ToString(DisplayMode mode);
+
 struct DisplayConfig {
+  DisplayMode mode = DisplayMode::kSideBySide;
   bool fullscreen = false;
-  int monitor = 0;
+  int monitor = 0;        // full screen: the monitor of the (left eye's) window
+  int right_monitor = 1;  // full screen, window_per_eye: the right eye's monitor
   bool vsync = true;
   int window_width = 1280;  // windowed size; the image is scaled into it
   int window_height = 512;
@@ -67,6 +78,14 @@ struct FramesConfig {
 };
 
 enum class Placement { kFrameChain, kB2 };
+
+// Latency compensation: every live pose is predicted to the time its frame is expected on the
+// display, now + display_latency_s (hmd_client/frame_pipeline.h). "off" shows the newest sample.
+struct PredictionConfig {
+  PosePredictorOptions::Method method = PosePredictorOptions::Method::kConstantVelocity;
+  double display_latency_s = 0.02;  // frame start -> photons (render, swap, scan-out)
+};
+const char* ToString(PosePredictorOptions::Method method);
 
 struct LiveTransformConfig {
   std::string name;        // FromToTo as the server publishes it
@@ -135,6 +154,7 @@ struct SceneConfig {
   std::optional<PlanConfig> plan;
   std::optional<InstrumentConfig> instrument;
   UncertaintyConfig uncertainty;
+  PredictionConfig prediction;
 };
 
 // Reads and checks a scene file. Throws ConfigError (file, field, reason). Model files are

@@ -159,12 +159,14 @@ void SceneFrameBuilder::AddHalos(SceneFrame& frame, const Rigid3& image_to_hmd,
   const Eigen::Matrix3d registration = TreCovariance(tre);
   const double target_mm = RadiusContaining(registration);
   std::optional<double> tip_mm;
+  std::optional<Eigen::Matrix3d> tip_covariance_in_image;
   bool complete = tre > 0;
   if (tip_to_image) {
     UncertainPoint tip;  // the tip frame's origin, exactly known in its own frame
     const UncertainPoint in_image = PropagatePoint(tip, {LinkFrom(*tip_to_image)});
     complete = complete && in_image.complete;
-    tip_mm = RadiusContaining(Eigen::Matrix3d(in_image.covariance + registration));
+    tip_covariance_in_image = in_image.covariance + registration;
+    tip_mm = RadiusContaining(*tip_covariance_in_image);
   }
   frame.target_halo_mm = target_mm;
   frame.tip_halo_mm = tip_mm;
@@ -173,19 +175,22 @@ void SceneFrameBuilder::AddHalos(SceneFrame& frame, const Rigid3& image_to_hmd,
   if (!complete) line += tre > 0 ? " (tracking covariance unknown)" : " (uncertainty unknown)";
   list->numbers.push_back(line);
   if (frame.scene == Visibility::kHidden) return;
-  const auto add_halo = [&](const Rigid3& where_to_hmd, double radius_mm) {
+  // Each halo is drawn by the renderer as the circle its 95 % bound projects to in each eye.
+  const Eigen::Matrix3d image_to_hmd_rotation = image_to_hmd.linear();
+  const auto add_halo = [&](const Eigen::Vector3d& centre_in_image,
+                            const Eigen::Matrix3d& covariance_in_image, double radius_mm) {
     if (!(radius_mm > 0)) return;
-    DrawItem halo;
-    halo.mesh = meshes_.unit_sphere;
-    halo.object_to_hmd = where_to_hmd;
-    halo.scale = radius_mm;
+    HaloMark halo;
+    halo.centre_in_hmd = image_to_hmd * centre_in_image;
+    halo.covariance_in_hmd =
+        image_to_hmd_rotation * covariance_in_image * image_to_hmd_rotation.transpose();
+    halo.label = Fixed(radius_mm, 1) + " mm";
     halo.colour = kHaloColour;
-    halo.style = DrawStyle::kUnlit;
-    list->items.push_back(halo);
+    list->halos.push_back(halo);
   };
-  add_halo(image_to_hmd * Eigen::Translation3d(config_.plan->target_in_image), target_mm);
+  add_halo(config_.plan->target_in_image, registration, target_mm);
   if (tip_to_image && tip_mm && frame.instrument != Visibility::kHidden) {
-    add_halo(image_to_hmd * tip_to_image->transform, *tip_mm);
+    add_halo(tip_to_image->transform.translation(), *tip_covariance_in_image, *tip_mm);
   }
 }
 

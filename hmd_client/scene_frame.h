@@ -27,7 +27,7 @@ struct SceneMeshIds {
   int plan_marker = -1;     // sphere of the plan's marker radius at the origin (entry, target)
   int instrument = -1;      // the shaft in the tip frame, from the tip back along -Z
   int tip_marker = -1;      // small sphere at the tip
-  int unit_sphere = -1;     // radius 1 at the origin, scaled for the uncertainty halos
+  int unit_sphere = -1;     // radius 1 at the origin (scaled for markers; halos are circles)
 };
 
 enum class Visibility { kNormal, kWarning, kHidden };
@@ -66,7 +66,7 @@ class SceneFrameBuilder {
   };
   void AddScene(const Rigid3& image_to_hmd, Visibility visibility, DrawList* list) const;
   void AddInstrument(const Rigid3& tip_to_hmd, Visibility visibility, DrawList* list) const;
-  // The uncertainty halos (translucent spheres of the 95 % radius) and their numbers.
+  // The uncertainty halos (DrawList::halos, drawn as each eye's 95 % circle) and their numbers.
   void AddHalos(SceneFrame& frame, const Rigid3& image_to_hmd,
                 const std::optional<TimedPose>& tip_to_image, DrawList* list) const;
 
@@ -77,7 +77,7 @@ class SceneFrameBuilder {
 
 // The colour of anything drawn in the warning style.
 inline const Eigen::Vector4f kWarningColour{1.0f, 0.45f, 0.0f, 1.0f};
-// Uncertainty halos: faint and translucent, so they never hide what they surround.
-inline const Eigen::Vector4f kHaloColour{0.55f, 0.55f, 1.0f, 0.3f};
+// Uncertainty halos: a thin ring, so it never hides what it surrounds.
+inline const Eigen::Vector4f kHaloColour{0.55f, 0.55f, 1.0f, 1.0f};
 
 }  // namespace ostnav::hmd

@@ -92,4 +92,16 @@ void ShaderProgram::Set(const char* uniform, int value) const {
   glUniform1i(glGetUniformLocation(id_, uniform), value);
 }
 
+void ShaderProgram::Set(const char* uniform, float value) const {
+  glUniform1f(glGetUniformLocation(id_, uniform), value);
+}
+
+void ShaderProgram::Set(const char* uniform, const Eigen::Vector2f& value) const {
+  glUniform2fv(glGetUniformLocation(id_, uniform), 1, value.data());
+}
+
+void ShaderProgram::Set(const char* uniform, const Eigen::Vector3f& value) const {
+  glUniform3fv(glGetUniformLocation(id_, uniform), 1, value.data());
+}
+
 }  // namespace ostnav::hmd

@@ -27,6 +27,9 @@ class ShaderProgram {
   void Set(const char* uniform, const Eigen::Matrix3f& value) const;
   void Set(const char* uniform, const Eigen::Vector4f& value) const;
   void Set(const char* uniform, int value) const;
+  void Set(const char* uniform, float value) const;
+  void Set(const char* uniform, const Eigen::Vector2f& value) const;
+  void Set(const char* uniform, const Eigen::Vector3f& value) const;
 
  private:
   unsigned id_ = 0;

@@ -3,6 +3,7 @@
 #include "hmd_client/gl.h"
 #include "hmd_client/shader_program.h"
 #include "hmd_client/text_image.h"
+#include "hmd_client/uncertainty_halo.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -69,6 +70,30 @@ uniform sampler2D text;
 out vec4 fragment;
 void main() { fragment = texture(text, uv); }
 )";
+
+// A ring of pixels whose centres lie within half_width of `radius` from `centre` (window
+// coordinates of the whole framebuffer, as gl_FragCoord): drawn on a quad covering it.
+constexpr const char* kRingVertexShader = R"(#version 330 core
+uniform vec4 rect;
+void main() {
+  vec2 corner = vec2(float(gl_VertexID & 1), float(gl_VertexID >> 1));
+  gl_Position = vec4(mix(rect.xy, rect.zw, corner), 0.0, 1.0);
+}
+)";
+
+constexpr const char* kRingFragmentShader = R"(#version 330 core
+uniform vec2 centre;
+uniform float radius;
+uniform float half_width;
+uniform vec4 colour;
+out vec4 fragment;
+void main() {
+  if (abs(distance(gl_FragCoord.xy, centre) - radius) > half_width) discard;
+  fragment = colour;
+}
+)";
+
+constexpr double kRingHalfWidthPx = 1.0;
 
 int StyleCode(DrawStyle style) {
   switch (style) {
@@ -150,6 +175,8 @@ struct StereoRenderer::GlResources {
   GLuint empty_vertex_array = 0;  // core profile draws need a bound vertex array
   std::unique_ptr<ShaderProgram> mesh_program;
   std::unique_ptr<ShaderProgram> text_program;
+  std::unique_ptr<ShaderProgram> ring_program;
+  std::vector<std::unique_ptr<TextTexture>> halo_labels;  // one per DrawList::halos entry
   TextTexture banner;
   TextTexture numbers;
   TextTexture hud;
@@ -192,6 +219,8 @@ StereoRenderer::StereoRenderer(int eye_width, int eye_height)
       std::make_unique<ShaderProgram>("mesh", kMeshVertexShader, kMeshFragmentShader);
   gl_->text_program =
       std::make_unique<ShaderProgram>("text", kTextVertexShader, kTextFragmentShader);
+  gl_->ring_program =
+      std::make_unique<ShaderProgram>("ring", kRingVertexShader, kRingFragmentShader);
 }
 
 StereoRenderer::~StereoRenderer() = default;
@@ -229,6 +258,19 @@ void StereoRenderer::Render(const DrawList& list, const EyePair& eyes) {
   gl_->hud.Update(
       list.hud.empty() ? std::vector<std::string>{} : std::vector<std::string>{list.hud},
       eye_width_, Scaled(HudStyle(), text_scale));
+  while (gl_->halo_labels.size() < list.halos.size()) {
+    gl_->halo_labels.push_back(std::make_unique<TextTexture>());
+  }
+  for (std::size_t i = 0; i < list.halos.size(); ++i) {
+    TextStyle style = Scaled(HudStyle(), text_scale);
+    const Eigen::Vector4f& c = list.halos[i].colour;
+    style.text_rgba = cv::Scalar(255 * c[0], 255 * c[1], 255 * c[2], 255);
+    style.margin_px = 2;
+    const std::string& label = list.halos[i].label;
+    gl_->halo_labels[i]->Update(
+        label.empty() ? std::vector<std::string>{} : std::vector<std::string>{label},
+        eye_width_ / 4, style);
+  }
   DrawEye(list, eyes.left, 0);
   DrawEye(list, eyes.right, eye_width_);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
@@ -243,7 +285,26 @@ void StereoRenderer::DrawEye(const DrawList& list, const GlEyeMatrices& eye, int
   const ShaderProgram& program = *gl_->mesh_program;
   program.Use();
   program.Set("projection", Eigen::Matrix4f(eye.projection.cast<float>()));
-  // Opaque items first with depth writes, then translucent ones blended over them.
+  // Opaque items first with depth writes, then translucent ones blended over them from the
+  // farthest to the nearest as this eye sees them (their bounding boxes' centres), so a
+  // translucent surface in front tints what lies behind it and never the other way round.
+  std::vector<const DrawItem*> opaque;
+  std::vector<std::pair<double, const DrawItem*>> translucent;
+  for (const DrawItem& item : list.items) {
+    if (item.colour[3] >= 1.0f) {
+      opaque.push_back(&item);
+      continue;
+    }
+    const Eigen::Vector3d centre = meshes_[static_cast<std::size_t>(item.mesh)].centre();
+    const Eigen::Vector3d in_gl_eye =
+        eye.view.topLeftCorner<3, 3>() * (item.object_to_hmd * (item.scale * centre)) +
+        eye.view.topRightCorner<3, 1>();
+    translucent.emplace_back(-in_gl_eye.z(), &item);  // GL looks down -z: distance is -z
+  }
+  std::stable_sort(translucent.begin(), translucent.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<const DrawItem*> back_to_front;
+  for (const auto& [distance, item] : translucent) back_to_front.push_back(item);
   for (const bool translucent_pass : {false, true}) {
     if (translucent_pass) {
       glEnable(GL_BLEND);
@@ -253,8 +314,8 @@ void StereoRenderer::DrawEye(const DrawList& list, const GlEyeMatrices& eye, int
       glDisable(GL_BLEND);
       glDepthMask(GL_TRUE);
     }
-    for (const DrawItem& item : list.items) {
-      if ((item.colour[3] < 1.0f) != translucent_pass) continue;
+    for (const DrawItem* item_pointer : translucent_pass ? back_to_front : opaque) {
+      const DrawItem& item = *item_pointer;
       // Compose in double, then hand the GPU one float matrix: millimetre positions stay exact.
       const Eigen::Matrix4d model_view =
           eye.view * item.object_to_hmd.matrix() *
@@ -266,7 +327,58 @@ void StereoRenderer::DrawEye(const DrawList& list, const GlEyeMatrices& eye, int
     }
   }
   glDepthMask(GL_TRUE);
+  DrawHalos(list, eye, x0);
   DrawOverlays(list, x0);
+}
+
+void StereoRenderer::DrawHalos(const DrawList& list, const GlEyeMatrices& eye, int x0) {
+  if (list.halos.empty()) return;
+  glDisable(GL_DEPTH_TEST);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glBindVertexArray(gl_->empty_vertex_array);
+  glViewport(x0, 0, eye_width_, eye_height_);
+  const SpaamMatrix g = SpaamFromGl(eye);
+  const float w = static_cast<float>(eye_width_);
+  const float h = static_cast<float>(eye_height_);
+  const auto ndc_x = [w](double u) { return static_cast<float>(2.0 * (u + 0.5) / w - 1.0); };
+  const auto ndc_y = [h](double v) { return static_cast<float>(1.0 - 2.0 * (v + 0.5) / h); };
+  for (std::size_t i = 0; i < list.halos.size(); ++i) {
+    const HaloMark& mark = list.halos[i];
+    UncertainPoint point;
+    point.point = mark.centre_in_hmd;
+    point.covariance = mark.covariance_in_hmd;
+    const Halo halo = ComputeHalo(g, point);
+    if (!halo.on_screen || !(halo.radius_95_px > 0)) continue;
+    const Eigen::Vector2d& c = halo.centre_px;
+    const double reach = halo.radius_95_px + kRingHalfWidthPx + 1;
+    const ShaderProgram& ring = *gl_->ring_program;
+    ring.Use();
+    ring.Set("rect", Eigen::Vector4f(ndc_x(c.x() - reach), ndc_y(c.y() + reach),
+                                     ndc_x(c.x() + reach), ndc_y(c.y() - reach)));
+    const Eigen::Vector2d window = GlWindowFromPixel(c, eye_height_);
+    ring.Set("centre",
+             Eigen::Vector2f(static_cast<float>(x0 + window.x()), static_cast<float>(window.y())));
+    ring.Set("radius", static_cast<float>(halo.radius_95_px));
+    ring.Set("half_width", static_cast<float>(kRingHalfWidthPx));
+    ring.Set("colour", mark.colour);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    // The number just right of the ring, level with its centre.
+    const TextTexture& label = *gl_->halo_labels[i];
+    if (label.lines.empty()) continue;
+    const ShaderProgram& text = *gl_->text_program;
+    text.Use();
+    text.Set("text", 0);
+    glActiveTexture(GL_TEXTURE0);
+    const double left = c.x() + halo.radius_95_px + 4;
+    const double top = c.y() - 0.5 * label.height;
+    text.Set("rect", Eigen::Vector4f(ndc_x(left - 0.5), ndc_y(top + label.height - 0.5),
+                                     ndc_x(left + label.width - 0.5), ndc_y(top - 0.5)));
+    glBindTexture(GL_TEXTURE_2D, label.texture);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  }
+  glBindVertexArray(0);
+  glDisable(GL_BLEND);
 }
 
 void StereoRenderer::DrawOverlays(const DrawList& list, int x0) {
@@ -321,6 +433,20 @@ void StereoRenderer::PresentToWindow(int window_width, int window_height) const 
   glBlitFramebuffer(0, 0, 2 * eye_width_, eye_height_, 0, 0, window_width, window_height,
                     GL_COLOR_BUFFER_BIT, GL_LINEAR);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void StereoRenderer::PresentEyeToWindow(EyeSide side, int window_width, int window_height) const {
+  const int x0 = side == EyeSide::kLeft ? 0 : eye_width_;
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  const bool same_size = window_width == eye_width_ && window_height == eye_height_;
+  glBlitFramebuffer(x0, 0, x0 + eye_width_, eye_height_, 0, 0, window_width, window_height,
+                    GL_COLOR_BUFFER_BIT, same_size ? GL_NEAREST : GL_LINEAR);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+unsigned StereoRenderer::colour_texture() const {
+  return gl_->colour;
 }
 
 void StereoRenderer::Finish() {

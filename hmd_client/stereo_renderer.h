@@ -48,6 +48,13 @@ class StereoRenderer {
   cv::Mat ReadSideBySide() const;
   // Copies the last frame onto the current window's framebuffer (scaled to its size).
   void PresentToWindow(int window_width, int window_height) const;
+  // Copies one eye's half onto the current draw framebuffer (the window's back buffer, or the
+  // buffer glDrawBuffer chose, e.g. GL_BACK_RIGHT), scaled to the given size; pixel for pixel
+  // when it is the eye's size. Needs the renderer's own context current.
+  void PresentEyeToWindow(EyeSide side, int window_width, int window_height) const;
+  // The colour texture holding the last frame (2 * eye_width x eye_height, the left eye in the
+  // left half), for presenting from another context that shares objects with this one.
+  unsigned colour_texture() const;
   // Waits until the GPU has finished the frame (for honest timing).
   static void Finish();
 
@@ -57,6 +64,7 @@ class StereoRenderer {
  private:
   struct GlResources;
   void DrawEye(const DrawList& list, const GlEyeMatrices& eye, int x0);
+  void DrawHalos(const DrawList& list, const GlEyeMatrices& eye, int x0);
   void DrawOverlays(const DrawList& list, int x0);
 
   int eye_width_;

@@ -114,6 +114,12 @@ int main(int argc, char** argv) {
     std::printf("ostnav-hmd: %d frames, %s at the end, %.2f ms per frame (build + render)\n",
                 summary.frames, summary.connected_at_end ? "connected" : "no connection",
                 summary.mean_frame_cpu_ms);
+    std::printf(
+        "ostnav-hmd: pose age at display %.1f ms mean, %.1f ms max; prediction %s (+%.0f ms); "
+        "display %s; %d frames without connection, %llu connection(s)\n",
+        summary.mean_pose_age_ms, summary.max_pose_age_ms, summary.prediction.c_str(),
+        summary.display_latency_ms, summary.display_mode.c_str(), summary.frames_without_connection,
+        static_cast<unsigned long long>(summary.connections));
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "ostnav-hmd: " << e.what() << "\n";

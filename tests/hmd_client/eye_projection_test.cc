@@ -65,6 +65,22 @@ TEST(EyeProjection, GpuPathMatchesSpaamProjectionForManyPoints) {
   EXPECT_LT(worst_px, 1e-6);
 }
 
+TEST(EyeProjection, SpaamFromGlIsTheProjectionTheGpuApplies) {
+  const EyeCamera eye = TrueEye();
+  const GlEyeMatrices gl = GlMatricesFromEye(eye, 50.0, 5000.0);
+  const SpaamMatrix g = SpaamFromGl(gl);
+  double worst_px = 0;
+  for (const Eigen::Vector3d& p : PointsInFrontInHmd(eye, 1000, 8)) {
+    const auto from_gl = ProjectWithSpaam(g, p);
+    const auto gpu = ProjectLikeGpu(gl, p);
+    ASSERT_TRUE(from_gl && gpu);
+    EXPECT_TRUE(from_gl->in_front);
+    const Eigen::Vector2d gpu_pixel = PixelFromGlWindow(gpu->window.head<2>(), gl.height);
+    worst_px = std::max(worst_px, (gpu_pixel - from_gl->pixel).norm());
+  }
+  EXPECT_LT(worst_px, 1e-6);
+}
+
 TEST(EyeProjection, DecompositionRoundTrip) {
   const EyeCamera truth = TrueEye();
   const SpaamMatrix g = 0.02 * ComposeSpaam(truth);

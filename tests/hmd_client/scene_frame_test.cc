@@ -2,6 +2,7 @@
 // and the tracking-loss rules (hidden, warning style, banner), without OpenGL.
 
 #include "hmd_client/scene_frame.h"
+#include "hmd_client/uncertainty_halo.h"
 
 #include "hmd_client/live_transforms.h"
 
@@ -196,9 +197,11 @@ TEST(SceneFrameTest, UncertaintyHalosAtTheTargetAndTheTipHaveThe95PercentRadius)
             std::string::npos)
       << frame.list.numbers.back();
   EXPECT_EQ(frame.list.numbers.back().find("unknown"), std::string::npos);
-  int halos = 0;
-  for (const DrawItem& item : frame.list.items) halos += item.mesh == Ids().unit_sphere ? 1 : 0;
-  EXPECT_EQ(halos, 2);
+  // Both halos go to the renderer with their covariance in the HMD frame (drawn as circles).
+  ASSERT_EQ(frame.list.halos.size(), 2u);
+  EXPECT_NEAR(RadiusContaining(frame.list.halos[0].covariance_in_hmd), *frame.target_halo_mm, 1e-6);
+  EXPECT_NEAR(RadiusContaining(frame.list.halos[1].covariance_in_hmd), *frame.tip_halo_mm, 1e-6);
+  EXPECT_EQ(frame.list.halos[0].label, "1.6 mm");
 }
 
 TEST(SceneFrameTest, HaloWithoutTrackingCovarianceSaysSo) {
