@@ -235,15 +235,19 @@ bool TransformClient::Send(const Message& message) {
 }
 
 std::optional<Command> TransformClient::SendCommand(const Command& command, double timeout_s) {
+  return SendCommand(command, timeout_s, Metadata{});
+}
+
+std::optional<Command> TransformClient::SendCommand(const Command& command, double timeout_s,
+                                                    const Metadata& metadata) {
   {
     std::lock_guard lock(impl_->mutex);
     impl_->replies.erase(command.id);  // a stale reply to an earlier command with this ID
   }
-  if (!Send(MakeCommandMessage("", command,
-                               ToIgtlTimestamp(UnixSecondsFromProcessSeconds(NowSeconds())),
-                               kHeaderVersion2))) {
-    return std::nullopt;
-  }
+  Message message = MakeCommandMessage(
+      "", command, ToIgtlTimestamp(UnixSecondsFromProcessSeconds(NowSeconds())), kHeaderVersion2);
+  message.metadata = metadata;
+  if (!Send(message)) return std::nullopt;
   std::unique_lock lock(impl_->mutex);
   if (!impl_->changed.wait_for(lock, Seconds(timeout_s),
                                [&] { return impl_->replies.count(command.id) > 0; })) {

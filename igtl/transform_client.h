@@ -96,6 +96,9 @@ class TransformClient {
   // Sends `command` as a header-version-2 COMMAND and waits at most timeout_s for the
   // RTS_COMMAND with the same ID; nullopt if it was not sent or no reply came in time.
   std::optional<Command> SendCommand(const Command& command, double timeout_s);
+  // The same with `metadata` in the COMMAND's header (e.g. ostnav-server's "ControlSecret").
+  std::optional<Command> SendCommand(const Command& command, double timeout_s,
+                                     const Metadata& metadata);
 
  private:
   struct Impl;

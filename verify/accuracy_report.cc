@@ -148,7 +148,118 @@ std::string TableRow(const std::string& name, const RegionStatistics& s, const c
   return row.str();
 }
 
+nlohmann::json BiasPrecisionJson(const BiasPrecision& b) {
+  return {{"count", b.count},
+          {"bias_mm", Number(b.bias_mm)},
+          {"precision_mm", Number(b.precision_mm)},
+          {"max_mm", Number(b.max_mm)}};
+}
+
+nlohmann::json AstmResultJson(const AstmResult& r) {
+  nlohmann::json bins = nlohmann::json::array();
+  for (const TiltBin& bin : r.orientation_bins) {
+    bins.push_back({{"from_deg", bin.from_deg},
+                    {"to_deg", bin.to_deg},
+                    {"count", bin.count},
+                    {"mean_offset_mm", Number(bin.mean_offset_mm)}});
+  }
+  return {{"placement", r.placement},
+          {"single_point", BiasPrecisionJson(r.single_point)},
+          {"point_distance", BiasPrecisionJson(r.point_distance)},
+          {"repeatability", BiasPrecisionJson(r.repeatability)},
+          {"orientation", BiasPrecisionJson(r.orientation)},
+          {"orientation_max_tilt_deg", r.orientation_max_tilt_deg},
+          {"orientation_bins", bins}};
+}
+
+nlohmann::json AstmJson(const AstmEvaluation& astm) {
+  nlohmann::json json;
+  json["placements"] = nlohmann::json::array();
+  for (const AstmResult& r : astm.placements) json["placements"].push_back(AstmResultJson(r));
+  json["total"] = AstmResultJson(astm.total);
+  json["warnings"] = astm.warnings;
+  return json;
+}
+
+// The four measurements of one placement as table cells: bias, precision, max of each.
+std::vector<std::pair<const char*, const BiasPrecision*>> Measurements(const AstmResult& r) {
+  return {{"single point", &r.single_point},
+          {"point-to-point distance", &r.point_distance},
+          {"repeatability", &r.repeatability},
+          {"orientation", &r.orientation}};
+}
+
+std::string AstmHtml(const AstmEvaluation& astm) {
+  std::ostringstream html;
+  html << "<h2>ASTM F2554 measurements</h2>\n<p>Bias is the systematic part, precision the "
+          "random part (standard deviation); the distance bias is signed. All in mm.</p>\n"
+          "<table><tr><th>placement</th><th>measurement</th><th>count</th><th>bias</th>"
+          "<th>precision</th><th>max</th></tr>\n";
+  std::vector<const AstmResult*> rows;
+  for (const AstmResult& r : astm.placements) rows.push_back(&r);
+  rows.push_back(&astm.total);
+  for (const AstmResult* r : rows) {
+    const char* cell = r == &astm.total ? "th" : "td";
+    for (const auto& [name, b] : Measurements(*r)) {
+      html << "<tr><" << cell << ">" << Escape(r->placement) << "</" << cell << "><td>" << name
+           << "</td><td>" << b->count << "</td><td>" << Fixed(b->bias_mm) << "</td><td>"
+           << Fixed(b->precision_mm) << "</td><td>" << Fixed(b->max_mm) << "</td></tr>\n";
+    }
+  }
+  html << "</table>\n<h3>Sensitivity to pointer orientation (all placements)</h3>\n<p>Tilt up to "
+       << Fixed(astm.total.orientation_max_tilt_deg, 1)
+       << " degrees from the hole's axis; the tip's mean displacement per tilt range:</p>\n"
+          "<table><tr><th>tilt (deg)</th><th>frames</th><th>mean offset (mm)</th></tr>\n";
+  for (const TiltBin& bin : astm.total.orientation_bins) {
+    html << "<tr><td>" << Fixed(bin.from_deg, 0) << "-" << Fixed(bin.to_deg, 0) << "</td><td>"
+         << bin.count << "</td><td>" << Fixed(bin.mean_offset_mm) << "</td></tr>\n";
+  }
+  html << "</table>\n";
+  for (const std::string& warning : astm.warnings) {
+    html << "<p>Warning: " << Escape(warning) << "</p>\n";
+  }
+  html << "<p>Every ASTM measurement: astm.csv.</p>\n";
+  return html.str();
+}
+
+std::string AstmCsv(const AstmEvaluation& astm) {
+  std::ostringstream csv;
+  csv.precision(9);
+  csv << "placement,measurement,holes,index,tilt_deg,error_mm\n";
+  for (const AstmSample& s : astm.samples) {
+    csv << '"' << s.placement << "\"," << s.measurement << ',' << s.holes << ',' << s.index << ','
+        << (std::isfinite(s.tilt_deg) ? Fixed(s.tilt_deg, 3) : "") << ',' << s.error_mm << '\n';
+  }
+  return csv.str();
+}
+
 }  // namespace
+
+std::string AstmSummaryJson(const AstmEvaluation& astm) {
+  return AstmJson(astm).dump(2) + "\n";
+}
+
+std::string FormatAstmTable(const AstmEvaluation& astm) {
+  std::ostringstream text;
+  char line[200];
+  std::snprintf(line, sizeof line, "%-12s %-24s %6s %8s %9s %8s\n", "placement", "ASTM F2554",
+                "count", "bias", "precision", "max");
+  text << line;
+  std::vector<const AstmResult*> rows;
+  for (const AstmResult& r : astm.placements) rows.push_back(&r);
+  rows.push_back(&astm.total);
+  for (const AstmResult* r : rows) {
+    for (const auto& [name, b] : Measurements(*r)) {
+      std::snprintf(line, sizeof line, "%-12s %-24s %6d %8s %9s %8s\n", r->placement.c_str(), name,
+                    b->count, Fixed(b->bias_mm).c_str(), Fixed(b->precision_mm).c_str(),
+                    Fixed(b->max_mm).c_str());
+      text << line;
+    }
+  }
+  text << "(mm; bias = systematic, precision = standard deviation; orientation: tilt up to "
+       << Fixed(astm.total.orientation_max_tilt_deg, 1) << " deg)\n";
+  return text.str();
+}
 
 std::string FormatAccuracyTable(const AccuracyTable& table) {
   std::ostringstream text;
@@ -186,7 +297,7 @@ ReportFiles WriteAccuracyReport(const std::filesystem::path& folder,
                                 const ReportContext& context) {
   std::filesystem::create_directories(folder);
   const AccuracyTable table = Tabulate(holes);
-  ReportFiles files{folder / "holes.csv", folder / "summary.json", folder / "report.html"};
+  ReportFiles files{folder / "holes.csv", folder / "summary.json", folder / "report.html", {}};
 
   std::ostringstream csv;
   csv.precision(9);
@@ -197,7 +308,14 @@ ReportFiles WriteAccuracyReport(const std::filesystem::path& folder,
         << (std::isfinite(h.angle_error_deg) ? std::to_string(h.angle_error_deg) : "") << '\n';
   }
   WriteFileAtomically(files.csv, csv.str());
-  WriteFileAtomically(files.json, AccuracySummaryJson(table));
+  nlohmann::json summary = nlohmann::json::parse(AccuracySummaryJson(table));
+  if (context.astm) {
+    summary["astm"] = AstmJson(*context.astm);
+    files.astm_csv = folder / "astm.csv";
+    WriteFileAtomically(files.astm_csv, AstmCsv(*context.astm));
+  }
+  WriteFileAtomically(files.json, summary.dump(2) + "\n");
+  const bool has_s1 = !holes.empty();
 
   std::vector<double> distances, angles;
   for (const HoleMeasurement& h : holes) {
@@ -211,18 +329,38 @@ ReportFiles WriteAccuracyReport(const std::filesystem::path& folder,
           "text-align:right}</style></head><body>\n<h1>"
        << Escape(context.title) << "</h1>\n<p>Protocol: " << Escape(context.protocol) << "</p>\n";
   for (const std::string& note : context.notes) html << "<p>" << Escape(note) << "</p>\n";
-  html << "<h2>Errors per region</h2>\n<table><tr><th>region</th><th>distance max (mm)</th>"
-          "<th>min</th><th>mean</th><th>sd</th><th>angle max (deg)</th><th>min</th><th>mean</th>"
-          "<th>sd</th></tr>\n";
-  for (const auto& [region, s] : table.regions) html << TableRow(std::to_string(region), s, "td");
-  html << TableRow("total", table.total, "th") << "</table>\n";
-  if (!context.stage_breakdown_mm.empty()) {
+  if (has_s1) {
+    html << "<h2>Errors per region</h2>\n<table><tr><th>region</th><th>distance max (mm)</th>"
+            "<th>min</th><th>mean</th><th>sd</th><th>angle max (deg)</th><th>min</th><th>mean</th>"
+            "<th>sd</th></tr>\n";
+    for (const auto& [region, s] : table.regions) html << TableRow(std::to_string(region), s, "td");
+    html << TableRow("total", table.total, "th") << "</table>\n";
+  }
+  if (!context.stage_breakdown_mm.empty() || !context.hmd_overlay.empty()) {
     html << "<h2>Where the error comes from</h2>\n<table><tr><th>stage</th><th>mean distance "
-            "error (mm)</th></tr>\n";
+            "error (mm)</th><th>mean overlay error at the target (mm)</th><th>(pixels)</th>"
+            "</tr>\n";
     for (const auto& [stage, mm] : context.stage_breakdown_mm) {
-      html << "<tr><td>" << Escape(stage) << "</td><td>" << Fixed(mm) << "</td></tr>\n";
+      html << "<tr><td>" << Escape(stage) << "</td><td>" << Fixed(mm)
+           << "</td><td></td><td></td></tr>\n";
+    }
+    for (const auto& [stage, overlay] : context.hmd_overlay) {
+      html << "<tr><td>" << Escape(stage) << "</td><td></td><td>" << Fixed(overlay.mm.mean)
+           << " (max " << Fixed(overlay.mm.max) << ")</td><td>" << Fixed(overlay.px.mean, 2)
+           << " (max " << Fixed(overlay.px.max, 2) << ")</td></tr>\n";
     }
     html << "</table>\n";
+    if (!context.hmd_overlay.empty()) {
+      html << "<p>Overlay errors through both eyes, targets at a mean depth of "
+           << Fixed(context.hmd_overlay.front().second.mean_depth_mm, 0)
+           << " mm from the eye.</p>\n";
+    }
+  }
+  if (context.astm) html << AstmHtml(*context.astm);
+  if (!has_s1) {
+    html << "</body></html>\n";
+    WriteFileAtomically(files.html, html.str());
+    return files;
   }
   html << "<h2>Distance error per taper hole</h2>\n"
        << HeatMapSvg(holes, true, "mm") << "\n"

@@ -16,6 +16,18 @@ constexpr double kMaxLandmarkRmsMm = 1.0;
 // Samples kept beyond the wanted OK poses (not-OK ones while the tool is hidden), so a capture
 // left running with the tool out of view cannot grow without bound.
 constexpr std::size_t kExtraSamples = 2000;
+// A landmark capture keeps every sample (the detector needs them all) up to this many (about 10
+// minutes at 60 Hz); beyond, the detector is still fed but the file holds no more.
+constexpr std::size_t kMaxLandmarkSamples = 36000;
+// A surface needs at least as many points as ICP does.
+constexpr int kMinSurfacePoints = 6;
+
+// A landmark capture keeps OK samples too, so its skipped ones are counted, not subtracted.
+int SkippedLandmarkSamples(const std::vector<TimedPose>& samples) {
+  int skipped = 0;
+  for (const TimedPose& sample : samples) skipped += sample.ok() ? 0 : 1;
+  return skipped;
+}
 
 double PositionRms(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* mean_out) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -37,12 +49,17 @@ const char* ToString(CaptureKind kind) {
       return "axis";
     case CaptureKind::kPoints:
       return "points";
+    case CaptureKind::kLandmarks:
+      return "landmarks";
+    case CaptureKind::kSurface:
+      return "surface";
   }
   return "unknown";
 }
 
 std::optional<CaptureKind> CaptureKindFromString(std::string_view text) {
-  for (CaptureKind kind : {CaptureKind::kPivot, CaptureKind::kAxis, CaptureKind::kPoints}) {
+  for (CaptureKind kind : {CaptureKind::kPivot, CaptureKind::kAxis, CaptureKind::kPoints,
+                           CaptureKind::kLandmarks, CaptureKind::kSurface}) {
     if (text == ToString(kind)) return kind;
   }
   return std::nullopt;
@@ -59,6 +76,13 @@ CalibrationCapture::CalibrationCapture(CaptureSpec spec, const TransformReposito
   if (spec_.kind == CaptureKind::kAxis && !spec_.tip_in_tool_mm) {
     throw std::invalid_argument("axis capture: the tip in the tool frame is needed");
   }
+  if (spec_.kind == CaptureKind::kLandmarks && !spec_.tip_in_tool_mm) {
+    throw std::invalid_argument("landmarks capture: the tip in the tool frame is needed");
+  }
+  if (spec_.novelty) novelty_.emplace(*spec_.novelty);
+  if (spec_.kind == CaptureKind::kLandmarks) {
+    landmark_detector_.emplace(*spec_.tip_in_tool_mm, spec_.landmark_options);
+  }
 }
 
 void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
@@ -73,7 +97,16 @@ void CalibrationCapture::AddSample(const TimedPose& tool_to_reference) {
   std::lock_guard lock(mutex_);
   if (taken_ >= spec_.wanted_poses) return;
   if (!samples_.empty() && samples_.back().timestamp_s == tool_to_reference.timestamp_s) return;
+  if (landmark_detector_) {
+    if (samples_.size() < kMaxLandmarkSamples) samples_.push_back(tool_to_reference);
+    if (landmark_detector_->Add(tool_to_reference)) ++taken_;
+    return;
+  }
   const bool ok = tool_to_reference.ok();
+  if (ok && novelty_ && !novelty_->Accept(tool_to_reference)) {
+    ++redundant_;
+    return;
+  }
   if (!ok && samples_.size() >= static_cast<std::size_t>(spec_.wanted_poses) + kExtraSamples) {
     return;
   }
@@ -94,7 +127,12 @@ CaptureProgress CalibrationCapture::Progress() const {
       origins.push_back(sample.transform.translation());
     }
     progress.taken = taken_;
+    progress.redundant = redundant_;
     progress.skipped = static_cast<int>(samples_.size()) - taken_;
+    if (landmark_detector_) {
+      progress.landmarks = landmark_detector_->landmarks();
+      progress.skipped = SkippedLandmarkSamples(samples_);
+    }
   }
   if (!rotations.empty()) progress.rotation_spread_deg = calibration::RotationSpreadDeg(rotations);
   progress.position_rms_mm = PositionRms(origins, nullptr);
@@ -109,7 +147,12 @@ CaptureResult CalibrationCapture::Finish() const {
     std::lock_guard lock(mutex_);
     samples = samples_;
     result.taken = taken_;
+    result.redundant = redundant_;
     result.skipped = static_cast<int>(samples_.size()) - taken_;
+    if (landmark_detector_) {
+      result.landmarks = landmark_detector_->landmarks();
+      result.skipped = SkippedLandmarkSamples(samples_);
+    }
   }
 
   if (!spec_.sequence_file.empty()) {
@@ -166,6 +209,32 @@ CaptureResult CalibrationCapture::Finish() const {
         throw RefusedInput(reason.str());
       }
       result.acceptable = false;  // a landmark is registration input, not a calibration
+      break;
+    }
+    case CaptureKind::kLandmarks: {
+      if (result.landmarks.empty()) {
+        std::string reason = "landmarks capture: no landmark was found in the poses of ";
+        reason += captured_name_;
+        reason +=
+            ": hold the tip still in each divot for a second while rocking the shaft "
+            "(at least 3 cm)";
+        throw RefusedInput(reason);
+      }
+      result.acceptable = false;  // registration input, not a calibration
+      break;
+    }
+    case CaptureKind::kSurface: {
+      for (const TimedPose& sample : samples) {
+        if (sample.ok()) result.surface_points_mm.push_back(sample.transform.translation());
+      }
+      if (static_cast<int>(result.surface_points_mm.size()) < kMinSurfacePoints) {
+        std::ostringstream reason;
+        reason << "surface capture: " << result.surface_points_mm.size() << " points of "
+               << captured_name_ << " were taken (at least " << kMinSurfacePoints
+               << "): sweep the tip over the surface";
+        throw RefusedInput(reason.str());
+      }
+      result.acceptable = false;  // registration input, not a calibration
       break;
     }
   }

@@ -14,6 +14,18 @@
 //    the known tip, and <Tool>TipTo<Tool> from both (TipToToolFromPivotAndAxis);
 //  - points: one landmark, the mean position of the tool's origin in the reference frame (use the
 //    tip frame, "StylusTip", as the tool) and the RMS spread of the samples about it.
+//  - landmarks: hands-free landmark collection (calibration/landmark_detector.h, PLUS's rule: the
+//    tip still within 1.5 mm for 1 s while the shaft pivots): the tool is the stylus marker frame
+//    ("Stylus") and spec.tip_in_tool_mm its tip; wanted_poses is the number of landmarks. Every
+//    sample feeds the detector; "taken" counts the landmarks found.
+//  - surface: tip positions streamed while the user sweeps the anatomy (the tool is the tip frame,
+//    "StylusTip"): the tool's origin in the reference frame, one point per novel pose (at least
+//    spec.novelty's translation from the last point taken); wanted_poses is the number of points.
+//
+// Only poses that add information are taken when spec.novelty is set
+// (calibration/pose_novelty.h: moved and turned enough since the last pose taken, SlicerIGT's
+// auto-calibration rule); the others are counted as redundant and neither kept nor written, so
+// holding a tool still fills no capture with copies of one pose.
 //
 // Where a pose comes from, per published frame: the transform <Tool>To<Reference> if the frame
 // publishes it, otherwise repository->Get(tool, reference, frame.time_s). A sample with the same
@@ -25,7 +37,9 @@
 // same result offline; it is written even when the calibration is refused (for diagnosis).
 
 #include "calibration/axis_calibration.h"
+#include "calibration/landmark_detector.h"
 #include "calibration/pivot_calibration.h"
+#include "calibration/pose_novelty.h"
 #include "core/timed_pose.h"
 #include "core/transform_name.h"
 #include "core/transform_repository.h"
@@ -42,8 +56,8 @@
 
 namespace ostnav::server {
 
-enum class CaptureKind { kPivot, kAxis, kPoints };
-const char* ToString(CaptureKind kind);  // "pivot", "axis", "points"
+enum class CaptureKind { kPivot, kAxis, kPoints, kLandmarks, kSurface };
+const char* ToString(CaptureKind kind);  // "pivot", "axis", "points", "landmarks", "surface"
 std::optional<CaptureKind> CaptureKindFromString(std::string_view text);
 
 struct CaptureSpec {
@@ -52,8 +66,13 @@ struct CaptureSpec {
   std::string reference = "Reference";  // a frame: "Reference" or "Tracker"
   int wanted_poses = 300;               // OK poses to take; then the capture takes no more
   std::filesystem::path sequence_file;  // the captured samples; empty: not written
-  // Axis only: the tip in the tool frame (from the current <Tool>TipTo<Tool>), to sign the shaft.
+  // Axis: the tip in the tool frame (from the current <Tool>TipTo<Tool>), to sign the shaft.
+  // Landmarks: the tip whose stillness makes a landmark.
   std::optional<Eigen::Vector3d> tip_in_tool_mm;
+  // When set, an OK pose is taken only if it moved and turned enough since the last one taken.
+  std::optional<calibration::PoseNoveltyOptions> novelty;
+  // Landmarks: the detector's rule (PLUS's defaults).
+  calibration::LandmarkDetectorOptions landmark_options;
 
   // "StylusToReference": the transform captured.
   std::string CapturedName() const { return TransformName(tool, reference).ToString(); }
@@ -63,8 +82,10 @@ struct CaptureProgress {
   CaptureSpec spec;
   int taken = 0;                   // OK poses taken
   int skipped = 0;                 // samples seen that were not OK
+  int redundant = 0;               // OK poses not taken: too close to the last one taken
   double rotation_spread_deg = 0;  // of the poses taken so far (RotationSpreadDeg)
   double position_rms_mm = 0;      // RMS distance of the taken origins from their mean
+  std::vector<calibration::Landmark> landmarks;  // landmarks: those found so far, in order
   bool complete() const { return taken >= spec.wanted_poses; }
 };
 
@@ -72,12 +93,17 @@ struct CaptureResult {
   CaptureSpec spec;
   int taken = 0;
   int skipped = 0;
+  int redundant = 0;
   std::optional<calibration::PivotResult> pivot;
   std::optional<calibration::AxisResult> axis;
   Eigen::Vector3d axis_towards_markers = Eigen::Vector3d::UnitZ();  // axis: the signed shaft
   // Points: the landmark in the reference frame and the spread of its samples.
   Eigen::Vector3d point_in_reference_mm = Eigen::Vector3d::Zero();
   double point_rms_mm = 0;
+  // Landmarks: every landmark found, in the reference frame, in the order found.
+  std::vector<calibration::Landmark> landmarks;
+  // Surface: the tip positions taken, in the reference frame.
+  std::vector<Eigen::Vector3d> surface_points_mm;
 
   // The calibration to accept (pivot, axis): "StylusTipToStylus" and its value. Not for points.
   std::optional<std::string> transform_name;
@@ -91,7 +117,8 @@ struct CaptureResult {
 class CalibrationCapture {
  public:
   // `repository` may be null: then only frames that publish <Tool>To<Reference> feed it. Throws
-  // std::invalid_argument for a bad spec (frame names, wanted_poses < 1, axis without a tip).
+  // std::invalid_argument for a bad spec (frame names, wanted_poses < 1, axis or landmarks
+  // without a tip).
   CalibrationCapture(CaptureSpec spec, const TransformRepository* repository);
 
   // From a FrameBus subscription (any thread): takes the frame's pose (see above).
@@ -112,6 +139,9 @@ class CalibrationCapture {
   mutable std::mutex mutex_;
   std::vector<TimedPose> samples_;  // every kept sample, in order
   int taken_ = 0;
+  int redundant_ = 0;
+  std::optional<calibration::PoseNoveltyFilter> novelty_;
+  std::optional<calibration::LandmarkDetector> landmark_detector_;
 };
 
 }  // namespace ostnav::server

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -49,8 +50,56 @@ int DefaultPoses(CaptureKind kind) {
       return 200;
     case CaptureKind::kPoints:
       return 50;
+    case CaptureKind::kLandmarks:
+      return 4;
+    case CaptureKind::kSurface:
+      return 300;
   }
   return 300;
+}
+
+// Which poses add information, per kind (calibration/pose_novelty.h). A pivot moves and turns;
+// a spin about the shaft turns but its marker origin may hardly move; a surface sweep adds a
+// point per `spacing_mm` travelled whatever the stylus's angle; a held landmark or point is
+// meant to repeat one pose, so nothing is filtered there.
+std::optional<calibration::PoseNoveltyOptions> DefaultNovelty(CaptureKind kind, double spacing_mm) {
+  switch (kind) {
+    case CaptureKind::kPivot:
+      return calibration::PoseNoveltyOptions{};
+    case CaptureKind::kAxis:
+      return calibration::PoseNoveltyOptions{0.0, 5.0};
+    case CaptureKind::kSurface:
+      return calibration::PoseNoveltyOptions{spacing_mm, 0.0};
+    case CaptureKind::kPoints:
+    case CaptureKind::kLandmarks:
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+// "x y z;x y z;..." for lists of points in replies.
+std::string PointList(const std::vector<Eigen::Vector3d>& points) {
+  std::string text;
+  for (const Eigen::Vector3d& point : points) {
+    if (!text.empty()) text += ";";
+    text += Text(point);
+  }
+  return text;
+}
+
+std::vector<Eigen::Vector3d> LandmarkPositions(const std::vector<calibration::Landmark>& found) {
+  std::vector<Eigen::Vector3d> positions;
+  for (const calibration::Landmark& landmark : found) positions.push_back(landmark.position);
+  return positions;
+}
+
+std::string NumberList(const std::vector<double>& values) {
+  std::string text;
+  for (double value : values) {
+    if (!text.empty()) text += " ";
+    text += FormatShortest(value);
+  }
+  return text;
 }
 
 // "Pivot" for file names.
@@ -346,7 +395,11 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
     return Reply::Refused(message);
   }
   const std::optional<CaptureKind> kind = CaptureKindFromString(request.Get("Kind").value_or(""));
-  if (!kind) return Reply::Refused("StartCapture needs Kind=\"pivot\", \"axis\" or \"points\"");
+  if (!kind) {
+    return Reply::Refused(
+        "StartCapture needs Kind=\"pivot\", \"axis\", \"points\", \"landmarks\" or "
+        "\"surface\"");
+  }
   CaptureSpec spec;
   spec.kind = *kind;
   spec.tool = request.Get("Tool").value_or("");
@@ -379,15 +432,32 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
     }
     spec.wanted_poses = value;
   }
-  if (spec.kind == CaptureKind::kAxis) {
+  if (spec.kind == CaptureKind::kAxis || spec.kind == CaptureKind::kLandmarks) {
     const std::string tip_frame = spec.tool + "Tip";
     const TransformResult tip = repository_.Get(tip_frame, spec.tool, now);
     if (!tip.ok()) {
-      return Reply::Refused(Cat("an axis capture needs the tip of ", spec.tool, " (", tip_frame,
-                                "To", spec.tool, "): ", tip.reason,
+      return Reply::Refused(Cat("a", spec.kind == CaptureKind::kAxis ? "n " : " ",
+                                ToString(spec.kind), " capture needs the tip of ", spec.tool, " (",
+                                tip_frame, "To", spec.tool, "): ", tip.reason,
                                 "; accept a pivot calibration first"));
     }
     spec.tip_in_tool_mm = tip.pose.transform.translation();
+  }
+  double spacing_mm = 2.0;
+  if (const auto spacing = request.Get("SpacingMm")) {
+    char* end = nullptr;
+    spacing_mm = std::strtod(spacing->c_str(), &end);
+    if (spacing->empty() || *end != '\0' || !(spacing_mm >= 0 && spacing_mm <= 100)) {
+      return Reply::Refused(Cat("SpacingMm must be a number from 0 to 100, not '", *spacing, "'"));
+    }
+  }
+  spec.novelty = DefaultNovelty(spec.kind, spacing_mm);
+  if (const auto novelty = request.Get("Novelty")) {
+    if (*novelty == "off") {
+      spec.novelty.reset();
+    } else if (*novelty != "on") {
+      return Reply::Refused(Cat("Novelty must be \"on\" or \"off\", not '", *novelty, "'"));
+    }
   }
 
   std::filesystem::create_directories(options_.captures_folder);
@@ -436,9 +506,13 @@ CommandHandler::Reply CommandHandler::GetCaptureProgress() {
   reply.Add("Taken", std::to_string(progress.taken));
   reply.Add("Wanted", std::to_string(progress.spec.wanted_poses));
   reply.Add("Skipped", std::to_string(progress.skipped));
+  reply.Add("Redundant", std::to_string(progress.redundant));
   reply.Add("RotationSpreadDeg", FormatShortest(progress.rotation_spread_deg));
   reply.Add("PositionRmsMm", FormatShortest(progress.position_rms_mm));
   reply.Add("Complete", Bool(progress.complete()));
+  if (progress.spec.kind == CaptureKind::kLandmarks) {
+    reply.Add("Landmarks", PointList(LandmarkPositions(progress.landmarks)));
+  }
   return reply;
 }
 
@@ -460,6 +534,7 @@ CommandHandler::Reply CommandHandler::StopCapture() {
   reply.Add("Kind", ToString(spec.kind));
   reply.Add("Taken", std::to_string(result.taken));
   reply.Add("Skipped", std::to_string(result.skipped));
+  reply.Add("Redundant", std::to_string(result.redundant));
   reply.Add("SequenceFile", spec.sequence_file.string());
   std::ostringstream message;
   if (result.pivot) {
@@ -470,6 +545,7 @@ CommandHandler::Reply CommandHandler::StopCapture() {
     reply.Add("Inliers", std::to_string(pivot.inlier_count));
     reply.Add("Usable", std::to_string(pivot.usable_count));
     reply.Add("RotationSpreadDeg", FormatShortest(pivot.rotation_spread_deg));
+    reply.Add("ResidualsMm", NumberList(pivot.residual_mm));
     message << "pivot: tip " << Text(pivot.tip_in_tool_mm) << " mm, RMS " << pivot.rms_mm << " mm, "
             << pivot.inlier_count << " of " << pivot.usable_count << " poses inliers";
   }
@@ -479,6 +555,19 @@ CommandHandler::Reply CommandHandler::StopCapture() {
     reply.Add("SpinRangeDeg", FormatShortest(result.axis->spin_range_deg));
     message << "axis: " << Text(result.axis_towards_markers) << ", wobble "
             << result.axis->wobble_rms_deg << " deg RMS";
+  }
+  if (spec.kind == CaptureKind::kLandmarks) {
+    std::vector<double> spread_mm;
+    for (const calibration::Landmark& landmark : result.landmarks) {
+      spread_mm.push_back(landmark.tip_rms_mm);
+    }
+    reply.Add("Landmarks", PointList(LandmarkPositions(result.landmarks)));
+    reply.Add("LandmarkRmsMm", NumberList(spread_mm));
+    message << result.landmarks.size() << " landmarks in " << spec.reference;
+  }
+  if (spec.kind == CaptureKind::kSurface) {
+    reply.Add("Points", PointList(result.surface_points_mm));
+    message << result.surface_points_mm.size() << " surface points in " << spec.reference;
   }
   if (spec.kind == CaptureKind::kPoints) {
     reply.Add("PointInReferenceMm", Text(result.point_in_reference_mm));

@@ -14,13 +14,31 @@
 //   GetStatus                                 device health (status()), recording, capture
 //   StartRecording [Transforms="A B"] [Prefix] a new sequence file (the default set otherwise)
 //   StopRecording                             File, Files, Frames, Dropped
-//   StartCapture Kind=pivot|axis|points Tool [Reference] [Poses]
+//   StartCapture Kind=pivot|axis|points|landmarks|surface Tool [Reference] [Poses]
+//                [Novelty=on|off] [SpacingMm]
 //                                             Reference defaults to Reference when the frame graph
-//                                             has it, else Tracker; Poses to 300/200/50
-//   GetCaptureProgress                        Taken, Wanted, Skipped, RotationSpreadDeg, ...
+//                                             has it, else Tracker; Poses to 300/200/50/4/300
+//                                             (landmarks: how many; surface: how many points).
+//                                             Only poses that add information are taken
+//                                             (calibration/pose_novelty.h): pivot 3 mm and 5 deg
+//                                             from the last one taken, axis 5 deg, surface
+//                                             SpacingMm (default 2) travelled; Novelty=off takes
+//                                             every OK pose. landmarks: Tool is the marker frame
+//                                             ("Stylus", its tip must be calibrated), a landmark
+//                                             is the tip held still 1 s while the shaft pivots;
+//                                             surface: Tool is the tip frame ("StylusTip")
+//   GetCaptureProgress                        Taken, Wanted, Skipped, Redundant (not novel),
+//                                             RotationSpreadDeg, PositionRmsMm, Complete;
+//                                             landmarks: Landmarks ("x y z;x y z", reference)
 //   StopCapture                               the result and its quality, kept pending; a refused
 //                                             capture (too little rotation, ...) replies false
-//                                             with the reason and leaves nothing pending
+//                                             with the reason and leaves nothing pending.
+//                                             pivot: TipInToolMm, RmsMm, ResidualsMm (per pose),
+//                                             ...; axis: AxisInTool, WobbleRmsDeg, ...;
+//                                             landmarks: Landmarks, LandmarkRmsMm; surface:
+//                                             Points ("x y z;..."); registration inputs are not
+//                                             pending (the client registers, then
+//                                             SetRegistration)
 //   AcceptCalibration                         writes the pending result as a new version
 //   SetRegistration TransformName=FromToTo Matrix="16 row-major numbers"
 //                                             sets and writes a registration (a new version)

@@ -21,6 +21,8 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -28,6 +30,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace ostnav::server {
 namespace {
@@ -43,6 +46,60 @@ Eigen::Vector3d ParseVector(const std::string& text) {
   stream >> v.x() >> v.y() >> v.z();
   return v;
 }
+
+std::size_t NumberCount(const std::string& text) {
+  std::istringstream stream(text);
+  std::size_t count = 0;
+  for (double value; stream >> value;) ++count;
+  return count;
+}
+
+// "x y z;x y z" from a reply.
+std::vector<Eigen::Vector3d> ParsePoints(const std::string& text) {
+  std::vector<Eigen::Vector3d> points;
+  std::stringstream all(text);
+  for (std::string item; std::getline(all, item, ';');) points.push_back(ParseVector(item));
+  return points;
+}
+
+// StylusToReference for a technician touching divots hands-free: the tip rests on each point
+// for `dwell_s` while the shaft rocks 12 degrees either way about the tool's x axis once a
+// second (about 60 mm of shaft sweep at the markers), then moves straight to the next point in
+// `move_s` without rocking. After the last point it stays there, still.
+class RockInDivots : public sim::Motion {
+ public:
+  RockInDivots(std::vector<Eigen::Vector3d> points, const Eigen::Matrix3d& orientation,
+               double dwell_s, double move_s)
+      : points_(std::move(points)), orientation_(orientation), dwell_s_(dwell_s), move_s_(move_s) {}
+
+  Rigid3 ToolToTracker(double t) const override {
+    const double cycle = dwell_s_ + move_s_;
+    const std::size_t k = static_cast<std::size_t>(std::max(0.0, t) / cycle);
+    if (k + 1 >= points_.size() &&
+        t >= static_cast<double>(points_.size() - 1) * cycle + dwell_s_) {
+      return At(points_.back(), 0.0);
+    }
+    const double local = t - static_cast<double>(k) * cycle;
+    if (local < dwell_s_) {
+      return At(points_[k], 12.0 * M_PI / 180 * std::sin(2 * M_PI * local));
+    }
+    const double s = (local - dwell_s_) / move_s_;
+    return At((1 - s) * points_[k] + s * points_[k + 1], 0.0);
+  }
+
+ private:
+  Rigid3 At(const Eigen::Vector3d& tip_position, double rock_rad) const {
+    Rigid3 pose = Rigid3::Identity();
+    pose.linear() = orientation_ * Eigen::AngleAxisd(rock_rad, Eigen::Vector3d::UnitX()).matrix();
+    pose.translation() = tip_position - pose.linear() * kTipInStylus;
+    return pose;
+  }
+
+  std::vector<Eigen::Vector3d> points_;
+  Eigen::Matrix3d orientation_;
+  double dwell_s_;
+  double move_s_;
+};
 
 std::string ReadText(const fs::path& path) {
   std::ifstream file(path);
@@ -147,23 +204,28 @@ Program RunCalibrate(const std::string& arguments, const fs::path& dir) {
 
 TEST_F(CaptureTest, PivotThroughCommandsMatchesTheOfflineProgramAndAcceptKeepsVersions) {
   const CommandReply start =
-      Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="200"/>)");
+      Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="100"/>)");
   ASSERT_TRUE(start.result) << start.message;
   EXPECT_EQ(start.Field("Reference"), "Reference");  // the graph has it, so it is the default
   EXPECT_TRUE(handler_->capture_running());
   const auto motion = PivotMotion();
   Drive(*motion, 120, 1);
 
+  // Only poses that moved 3 mm and turned 5 degrees since the last one taken count: at about
+  // 2 degrees per frame, about one frame in three; every frame is either taken or redundant.
   CommandReply progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
   ASSERT_TRUE(progress.result) << progress.message;
-  EXPECT_EQ(progress.Field("Taken"), "120");
-  EXPECT_EQ(progress.Field("Wanted"), "200");
+  const int taken = std::stoi(progress.Field("Taken"));
+  EXPECT_EQ(taken + std::stoi(progress.Field("Redundant")), 120);
+  EXPECT_GT(taken, 20);
+  EXPECT_LT(taken, 70);
+  EXPECT_EQ(progress.Field("Wanted"), "100");
   EXPECT_EQ(progress.Field("Complete"), "false");
   EXPECT_GT(std::stod(progress.Field("RotationSpreadDeg")), 15.0);
 
-  Drive(*motion, 150, 2);  // more than wanted: the capture stops taking at 200
+  Drive(*motion, 400, 2);  // more than wanted: the capture stops taking at 100
   progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
-  EXPECT_EQ(progress.Field("Taken"), "200");
+  EXPECT_EQ(progress.Field("Taken"), "100");
   EXPECT_EQ(progress.Field("Complete"), "true");
 
   const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
@@ -181,7 +243,7 @@ TEST_F(CaptureTest, PivotThroughCommandsMatchesTheOfflineProgramAndAcceptKeepsVe
   // The captured frames' file, calibrated offline by the real program: the same numbers.
   const fs::path captured = stop.Field("SequenceFile");
   ASSERT_TRUE(fs::exists(captured));
-  EXPECT_EQ(ReadSequenceFile(captured).frames.size(), 200u);
+  EXPECT_EQ(ReadSequenceFile(captured).frames.size(), 100u);  // the poses taken, no copies
   const Program offline = RunCalibrate(
       "pivot --recording " + captured.string() + " --tool StylusToReference --json", dir_);
   ASSERT_EQ(offline.exit_code, 0) << offline.out << ReadText(dir_ / "err");
@@ -190,7 +252,8 @@ TEST_F(CaptureTest, PivotThroughCommandsMatchesTheOfflineProgramAndAcceptKeepsVe
     EXPECT_NEAR(json["tip_offset_mm"][k].get<double>(), tip[k], 1e-6);
     EXPECT_NEAR(json["pivot_point_mm"][k].get<double>(), pivot[k], 1e-6);
   }
-  EXPECT_EQ(json["usable"].get<int>(), 200);
+  EXPECT_EQ(json["usable"].get<int>(), 100);
+  EXPECT_EQ(NumberCount(stop.Field("ResidualsMm")), 100u);  // one residual per pose
 
   // Accept: version 1 of a new file, and the repository has the tip.
   const CommandReply accept = Command(R"(<Command Name="AcceptCalibration"/>)");
@@ -207,7 +270,7 @@ TEST_F(CaptureTest, PivotThroughCommandsMatchesTheOfflineProgramAndAcceptKeepsVe
 
   // A second pivot, accepted: version 2, and version 1 kept beside it unchanged.
   ASSERT_TRUE(
-      Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="100"/>)").result);
+      Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="30"/>)").result);
   Drive(*motion, 100, 3);
   ASSERT_TRUE(Command(R"(<Command Name="StopCapture"/>)").result);
   const CommandReply accept_2 = Command(R"(<Command Name="AcceptCalibration"/>)");
@@ -221,9 +284,25 @@ TEST_F(CaptureTest, PivotThroughCommandsMatchesTheOfflineProgramAndAcceptKeepsVe
   EXPECT_EQ(reloaded.Names(), std::vector<std::string>{"StylusTipToStylus"});
 }
 
-TEST_F(CaptureTest, TooLittleRotationIsRefusedWithTheReasonAndWritesNoCalibration) {
+TEST_F(CaptureTest, AToolHeldStillAddsOnePoseNotCopies) {
   ASSERT_TRUE(
       Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="50"/>)").result);
+  const auto still = sim::MakeStatic(Central());
+  Drive(*still, 60, 4);
+  const CommandReply progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
+  EXPECT_EQ(progress.Field("Taken"), "1");
+  EXPECT_EQ(progress.Field("Redundant"), "59");
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  EXPECT_FALSE(stop.result);  // one pose is no pivot
+  EXPECT_NE(stop.message.find("refused"), std::string::npos) << stop.message;
+  EXPECT_FALSE(handler_->has_pending_result());
+}
+
+TEST_F(CaptureTest, TooLittleRotationIsRefusedWithTheReasonAndWritesNoCalibration) {
+  // Novelty off: every pose of the still tool is taken, and the pivot says why it is refused.
+  ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="50" )"
+                      R"(Novelty="off"/>)")
+                  .result);
   const auto still = sim::MakeStatic(Central());
   Drive(*still, 60, 4);
   const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
@@ -279,12 +358,82 @@ TEST_F(CaptureTest, PointsCaptureGivesTheLandmark) {
   EXPECT_FALSE(handler_->has_pending_result());
 }
 
+TEST_F(CaptureTest, LandmarksCaptureFindsEachDivotHandsFree) {
+  // Without a calibrated tip there is nothing to hold still: refused, saying what to do.
+  const CommandReply refused =
+      Command(R"(<Command Name="StartCapture" Kind="landmarks" Tool="Stylus"/>)");
+  EXPECT_FALSE(refused.result);
+  EXPECT_NE(refused.message.find("accept a pivot calibration first"), std::string::npos)
+      << refused.message;
+
+  repository_.SetStatic("StylusTipToStylus", calibration::TipToToolFromPivot(kTipInStylus));
+  ASSERT_TRUE(
+      Command(R"(<Command Name="StartCapture" Kind="landmarks" Tool="Stylus" Poses="3"/>)").result);
+  const std::vector<Eigen::Vector3d> divots = {
+      {20, 30, 110}, {70, 35, 100}, {40, 90, 130}};  // in the reference frame
+  const RockInDivots touching(divots, Central().linear(), 2.0, 1.0);
+  Drive(touching, 90, 7);  // 4.5 s: the first two divots
+  CommandReply progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
+  EXPECT_EQ(progress.Field("Taken"), "2");
+  EXPECT_EQ(ParsePoints(progress.Field("Landmarks")).size(), 2u);
+  EXPECT_EQ(progress.Field("Complete"), "false");
+  Drive(touching, 120, 8);  // the third, then still on it (no second landmark there)
+  progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
+  EXPECT_EQ(progress.Field("Taken"), "3");
+  EXPECT_EQ(progress.Field("Complete"), "true");
+
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  const std::vector<Eigen::Vector3d> found = ParsePoints(stop.Field("Landmarks"));
+  ASSERT_EQ(found.size(), 3u);
+  for (std::size_t i = 0; i < divots.size(); ++i) {
+    // 0.1 mm noise per pose, averaged over the 1 s window: well within 0.2 mm.
+    EXPECT_LT((found[i] - divots[i]).norm(), 0.2) << i << ": " << found[i].transpose();
+  }
+  EXPECT_EQ(NumberCount(stop.Field("LandmarkRmsMm")), 3u);
+  EXPECT_FALSE(handler_->has_pending_result());  // registration input, not a calibration
+}
+
+TEST_F(CaptureTest, SurfaceCaptureTakesAPointPerSpacingTravelled) {
+  repository_.SetStatic("StylusTipToStylus", calibration::TipToToolFromPivot(kTipInStylus));
+  ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="surface" Tool="StylusTip" )"
+                      R"(Poses="500" SpacingMm="2"/>)")
+                  .result);
+  // The tip slides 1 mm per frame along x (a sweep at 20 mm/s), the stylus held at one angle.
+  const Rigid3 from = Central();
+  Rigid3 to = from;
+  to.translation() += Eigen::Vector3d(60, 0, 0);
+  const auto sweep = sim::MakeSweep(from, to, 6.0);  // 60 mm in 3 s, 60 frames
+  Drive(*sweep, 60, 9);
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  const std::vector<Eigen::Vector3d> points = ParsePoints(stop.Field("Points"));
+  // About one point per 2 mm of the 60 mm travelled (the sweep slows at its end).
+  EXPECT_GE(points.size(), 18u);
+  EXPECT_LE(points.size(), 34u);
+  EXPECT_EQ(std::to_string(points.size()), stop.Field("Taken"));
+  const Eigen::Vector3d tip_start = from * kTipInStylus;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d offset = points[i] - tip_start;
+    EXPECT_LT(std::hypot(offset.y(), offset.z()), 1.0) << i;  // on the line swept (noise 0.3 mm)
+    if (i > 0) {
+      EXPECT_GE((points[i] - points[i - 1]).norm(), 2.0) << i;
+    }
+  }
+}
+
 TEST_F(CaptureTest, BadCaptureRequestsAreRefused) {
   EXPECT_FALSE(Command(R"(<Command Name="StartCapture" Kind="twirl" Tool="Stylus"/>)").result);
   EXPECT_FALSE(Command(R"(<Command Name="StartCapture" Kind="pivot"/>)").result);
   EXPECT_FALSE(Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Wand"/>)").result);
   EXPECT_FALSE(
       Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Poses="-3"/>)").result);
+  EXPECT_FALSE(
+      Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus" Novelty="maybe"/>)")
+          .result);
+  EXPECT_FALSE(
+      Command(R"(<Command Name="StartCapture" Kind="surface" Tool="Stylus" SpacingMm="x"/>)")
+          .result);
   EXPECT_FALSE(Command(R"(<Command Name="StopCapture"/>)").result);  // none running
   EXPECT_FALSE(Command(R"(<Command Name="GetCaptureProgress"/>)").result);
   ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="pivot" Tool="Stylus"/>)").result);

@@ -2,7 +2,10 @@
 // with Vicra-like noise (0.25 mm RMS per marker) meets the limits (mean distance error
 // under 0.5 mm, mean angular error under 0.6 degrees), a 2 mm tip error injected on purpose is
 // caught (the mean distance error passes 1 mm and the report says FAILED), a seed gives the same
-// report every time, and a wrong command line is refused with exit code 2.
+// report every time, and a wrong command line is refused with exit code 2. The ASTM F2554
+// measurements (both protocols by default) are zero on exact tracking, small and consistent
+// under Vicra noise, and catch the 2 mm tip error as well; the HMD's share (SPAAM on both eyes)
+// stays under DESIGN.md's 2 mm at the target.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -98,6 +101,63 @@ TEST_F(VerifyCli, VicraNoiseMeetsTheLimitsAndWritesTheReport) {
   EXPECT_NE(html.find("PASSED the acceptance limits"), std::string::npos);
   EXPECT_NE(html.find("tracker noise only"), std::string::npos);
   EXPECT_NE(o.err.find("simulating the session"), std::string::npos);  // progress on stderr
+
+  // ASTM F2554, pooled over the 3 placements: the tracker's noise is there, averaged by the
+  // 1 s touches (the S1 targets above: mean 0.1-0.5 mm), and no stage is broken.
+  const Json& astm = summary["astm"]["total"];
+  std::cout << "[ measured ] ASTM " << astm.dump() << "\n";
+  ASSERT_EQ(summary["astm"]["placements"].size(), 3u);
+  EXPECT_EQ(astm["single_point"]["count"].get<int>(), 3 * 18 * 3);
+  EXPECT_EQ(astm["point_distance"]["count"].get<int>(), 3 * 3 * 153);
+  for (const char* m : {"single_point", "repeatability", "orientation"}) {
+    EXPECT_GT(astm[m]["precision_mm"].get<double>(), 0.05) << m;
+    EXPECT_LT(astm[m]["precision_mm"].get<double>(), 0.35) << m;
+    EXPECT_LT(astm[m]["bias_mm"].get<double>(), 0.25) << m;
+  }
+  // A distance has two touches' noise but no registration: unbiased.
+  EXPECT_LT(std::abs(astm["point_distance"]["bias_mm"].get<double>()), 0.05);
+  EXPECT_LT(astm["point_distance"]["precision_mm"].get<double>(), 0.3);
+  // One process: single points and repeated touches of one point have one precision.
+  EXPECT_NEAR(astm["single_point"]["precision_mm"].get<double>(),
+              astm["repeatability"]["precision_mm"].get<double>(), 0.1);
+  EXPECT_GT(astm["orientation_max_tilt_deg"].get<double>(), 38);
+  EXPECT_TRUE(summary["acceptance"]["astm_passed"].get<bool>());
+  const std::string astm_csv = ReadFile(Path("r/astm.csv"));
+  // header + 162 points + 1377 distances + 30 repeatability + 51 orientation holds
+  EXPECT_EQ(std::count(astm_csv.begin(), astm_csv.end(), '\n'), 1 + 162 + 1377 + 30 + 51);
+  EXPECT_NE(html.find("ASTM F2554 measurements"), std::string::npos);
+  EXPECT_TRUE(written.contains("astm"));
+
+  // The HMD's share: both eyes calibrated with 2 px pointing noise, targets about 45 cm away.
+  const Json& hmd = summary["hmd"];
+  const double spaam_mm = hmd["eye_calibration"]["mean_overlay_mm"].get<double>();
+  EXPECT_GT(spaam_mm, 0.02);
+  EXPECT_LT(spaam_mm, 2.0);
+  EXPECT_LT(hmd["as_seen"]["mean_overlay_mm"].get<double>(), 2.0);
+  EXPECT_NEAR(hmd["mean_target_depth_mm"].get<double>(), 450, 50);
+  EXPECT_NE(html.find("HMD: SPAAM eye calibration alone"), std::string::npos);
+}
+
+TEST_F(VerifyCli, AstmAloneOnExactTrackingMeasuresNoError) {
+  const Outcome o = Verify(
+      "--simulate --protocol astm --noise-mm 0 --pointing-noise-px 0 --json "
+      "--out '" +
+      Path("r") + "'");
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const Json summary = Json::parse(o.out);
+  EXPECT_EQ(summary["protocol"], "astm");
+  EXPECT_TRUE(summary["stages"].empty());  // no S1 holes were touched
+  EXPECT_EQ(summary["distance_count"].get<int>(), 0);
+  for (const Json& placement : summary["astm"]["placements"]) {
+    for (const char* m : {"single_point", "point_distance", "repeatability", "orientation"}) {
+      EXPECT_LT(std::abs(placement[m]["bias_mm"].get<double>()), 0.01) << m;
+      EXPECT_LT(placement[m]["precision_mm"].get<double>(), 0.01) << m;
+    }
+  }
+  EXPECT_LT(summary["hmd"]["eye_calibration"]["max_overlay_mm"].get<double>(), 1e-3);
+  const std::string html = ReadFile(Path("r/report.html"));
+  EXPECT_EQ(html.find("Errors per region"), std::string::npos);
+  EXPECT_NE(html.find("ASTM F2554 measurements"), std::string::npos);
 }
 
 TEST_F(VerifyCli, AnInjectedTwoMillimetreTipErrorFailsTheAcceptanceLimit) {
@@ -116,6 +176,15 @@ TEST_F(VerifyCli, AnInjectedTwoMillimetreTipErrorFailsTheAcceptanceLimit) {
   EXPECT_NE(ReadFile(Path("r/report.html")).find("FAILED the acceptance limits"),
             std::string::npos);
   EXPECT_NE(o.err.find("FAILED"), std::string::npos);
+  // ASTM catches it too: the tip turns with the stylus, so repeated touches, holds at other
+  // orientations and distances spread by about the tip error.
+  const Json& astm = summary["astm"]["total"];
+  std::cout << "[ measured ] ASTM with a 2 mm tip error: " << astm.dump() << "\n";
+  EXPECT_FALSE(summary["acceptance"]["astm_passed"].get<bool>());
+  EXPECT_GT(astm["orientation"]["precision_mm"].get<double>(), 1.0);
+  EXPECT_GT(astm["repeatability"]["precision_mm"].get<double>(), 1.0);
+  EXPECT_GT(astm["point_distance"]["precision_mm"].get<double>(), 1.0);
+  EXPECT_GT(astm["single_point"]["bias_mm"].get<double>(), 0.5);
 }
 
 TEST_F(VerifyCli, TheSameSeedGivesTheSameReportAndAnotherSeedAnother) {
@@ -139,6 +208,9 @@ TEST_F(VerifyCli, AWrongCommandLineIsRefusedWithTheReason) {
   o = Verify("--out '" + Path("r") + "'");
   EXPECT_EQ(o.exit_code, 2);
   EXPECT_NE(o.err.find("--simulate"), std::string::npos) << o.err;
+  o = Verify("--simulate --protocol s2 --out '" + Path("r") + "'");
+  EXPECT_EQ(o.exit_code, 2);
+  EXPECT_NE(o.err.find("--protocol"), std::string::npos) << o.err;
   o = Verify("--simulate --seed x --out '" + Path("r") + "'");
   EXPECT_EQ(o.exit_code, 2);
   EXPECT_FALSE(fs::exists(Path("r")));  // nothing written

@@ -1,5 +1,6 @@
 // Error statistics against hand-computed values, and the report files: CSV rows, the JSON keys
-// scripts rely on, an HTML page with one heat-map mark per hole; older reports kept.
+// scripts rely on, an HTML page with one heat-map mark per hole; older reports kept. ASTM
+// measurements and the HMD's overlay errors in the files when the context has them.
 #include "verify/accuracy_report.h"
 #include "verify/error_statistics.h"
 
@@ -124,6 +125,59 @@ TEST(AccuracyReport, NoMeasurementsGiveNullsNotNaNs) {
   const nlohmann::json summary = nlohmann::json::parse(AccuracySummaryJson(Tabulate({})));
   EXPECT_TRUE(summary["mean_distance_mm"].is_null());
   EXPECT_TRUE(summary["regions"].empty());
+}
+
+TEST(AccuracyReport, AstmAndHmdSectionsWithoutS1Holes) {
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("ostnav_astm_report_" + std::to_string(getpid()));
+  std::filesystem::remove_all(folder);
+  AstmEvaluation astm;
+  AstmResult centre;
+  centre.placement = "centre";
+  centre.single_point = {54, 0.11, 0.18, 0.37};
+  centre.point_distance = {459, -0.03, 0.12, 0.38};
+  centre.repeatability = {10, 0.07, 0.14, 0.2};
+  centre.orientation = {17, 0.04, 0.23, 0.5};
+  centre.orientation_max_tilt_deg = 40;
+  centre.orientation_bins = {{0, 5, 1, 0.2}, {5, 15, 4, std::nan("")}};
+  astm.placements = {centre};
+  astm.total = centre;
+  astm.total.placement = "all";
+  astm.samples = {{"centre", "point", "17", 1, std::nan(""), 0.25},
+                  {"centre", "distance", "17-42", 1, std::nan(""), -0.05},
+                  {"centre", "orientation", "60", 3, 20.0, 0.3}};
+  ReportContext context;
+  context.astm = astm;
+  OverlayStatistics overlay;
+  overlay.mm = Summarize({0.2, 0.4});
+  overlay.px = Summarize({1.0, 2.0});
+  overlay.mean_depth_mm = 450;
+  context.hmd_overlay = {{"HMD: SPAAM eye calibration alone", overlay}};
+  const ReportFiles files = WriteAccuracyReport(folder, {}, context);
+
+  const std::string csv = Slurp(files.astm_csv);
+  EXPECT_EQ(Count(csv, "\n"), 4);
+  EXPECT_NE(csv.find("\"centre\",distance,17-42,1,,-0.05"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("orientation,60,3,20.000,0.3"), std::string::npos) << csv;
+  const nlohmann::json summary = nlohmann::json::parse(Slurp(files.json));
+  const nlohmann::json& total = summary["astm"]["total"];
+  EXPECT_EQ(total["placement"], "all");
+  EXPECT_DOUBLE_EQ(total["point_distance"]["bias_mm"].get<double>(), -0.03);
+  EXPECT_EQ(total["single_point"]["count"], 54);
+  EXPECT_TRUE(total["orientation_bins"][1]["mean_offset_mm"].is_null());  // NaN -> null
+  EXPECT_EQ(summary["astm"]["placements"].size(), 1u);
+  EXPECT_EQ(summary["astm"], nlohmann::json::parse(AstmSummaryJson(astm)));
+
+  const std::string html = Slurp(files.html);
+  EXPECT_EQ(html.find("Errors per region"), std::string::npos);  // no S1 holes
+  EXPECT_EQ(Count(html, "<circle"), 0);
+  EXPECT_NE(html.find("ASTM F2554 measurements"), std::string::npos);
+  EXPECT_NE(html.find("HMD: SPAAM eye calibration alone"), std::string::npos);
+  EXPECT_NE(html.find("0.300 (max 0.400)"), std::string::npos) << html;  // mean overlay mm
+  const std::string text = FormatAstmTable(astm);
+  EXPECT_NE(text.find("point-to-point distance"), std::string::npos) << text;
+  EXPECT_NE(text.find("-0.030"), std::string::npos) << text;
+  std::filesystem::remove_all(folder);
 }
 
 }  // namespace

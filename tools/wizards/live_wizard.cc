@@ -1,0 +1,236 @@
+// `ostnav-calibrate live ...`: the command line of the live wizards and what they share.
+#include "core/refused_input.h"
+#include "registration/point_csv.h"
+#include "registration/triangle_mesh.h"
+#include "tools/wizards/live_wizards.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace ostnav::wizards {
+
+const char* const kLiveUsage =
+    R"(  ostnav-calibrate live pivot|axis|points|surface --server HOST:PORT --secret-file F
+                        [--tool Stylus] [--reference Reference] [--poses N] [--yes | --no]
+                        [--timeout-s S] ...
+      terminal wizards against a running ostnav-server: what to do next, live tool visibility, a
+      progress bar of the capture (only poses that add information count), the result and its
+      quality against the acceptance limit, then accept (the server saves a new version) or
+      reject (nothing is overwritten); --yes / --no answer for scripts.
+      pivot    [--poses 100] [--accept-rms-mm 1.0]           StylusTipToStylus from pivoting
+      axis     [--poses 40] [--accept-wobble-deg 1.0]        the shaft, from spinning about it
+      points   --fixed F.csv [--targets T.csv] [--fle-mm X] [--image-frame Image] [--auto-match]
+               [--accept-rms-mm 2.0]   fiducials touched hands-free (hold the tip still 1 s while
+               rocking the shaft); by name in the file's order, or matched automatically when the
+               file has no names (or --auto-match); FRE, residuals, leave-one-out, predicted TRE;
+               saves <Reference>To<Image>
+      surface  the points options and --surface S.stl [--surface-points 300] [--spacing-mm 2]
+               [--accept-rms-mm 1.0]   fiducials first, then the tip swept over the anatomy, ICP
+               from the paired-point result with the fiducials kept (S1's combined registration)
+  live exit codes: 0 accepted and saved; 1 error; 2 result not acceptable (nothing saved); 3
+  rejected (nothing saved)
+)";
+
+namespace {
+
+double Number(const std::string& option, const std::string& text) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || !std::isfinite(value)) {
+    throw WizardUsageError(Cat(option, ": '", text, "' is not a finite number"));
+  }
+  return value;
+}
+
+int WholeNumber(const std::string& option, const std::string& text, int low, int high) {
+  const double value = Number(option, text);
+  if (value != std::floor(value) || value < low || value > high) {
+    throw WizardUsageError(Cat(option, ": '", text, "' is not a whole number from ",
+                               std::to_string(low), " to ", std::to_string(high)));
+  }
+  return static_cast<int>(value);
+}
+
+}  // namespace
+
+LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string* kind) {
+  static const std::set<std::string> kinds = {"pivot", "axis", "points", "surface"};
+  if (args.empty() || kinds.count(args.front()) == 0) {
+    throw WizardUsageError("live needs a wizard: pivot, axis, points or surface");
+  }
+  *kind = args.front();
+  const std::set<std::string> common = {"--server",    "--secret-file", "--tool",
+                                        "--reference", "--poses",       "--timeout-s"};
+  std::map<std::string, std::set<std::string>> specific = {
+      {"pivot", {"--accept-rms-mm"}},
+      {"axis", {"--accept-wobble-deg"}},
+      {"points", {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame"}},
+      {"surface",
+       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--surface",
+        "--surface-points", "--spacing-mm"}}};
+  const std::set<std::string> flags = *kind == "points" || *kind == "surface"
+                                          ? std::set<std::string>{"--yes", "--no", "--auto-match"}
+                                          : std::set<std::string>{"--yes", "--no"};
+  std::map<std::string, std::string> values;
+  std::set<std::string> given_flags;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& name = args[i];
+    if (values.count(name) != 0 || given_flags.count(name) != 0) {
+      throw WizardUsageError(Cat(name, " is given twice"));
+    }
+    if (common.count(name) != 0 || specific[*kind].count(name) != 0) {
+      if (i + 1 >= args.size()) throw WizardUsageError(Cat(name, " needs a value"));
+      values[name] = args[++i];
+    } else if (flags.count(name) != 0) {
+      given_flags.insert(name);
+    } else {
+      throw WizardUsageError(Cat("live ", *kind, ": unknown option or argument '", name, "'"));
+    }
+  }
+  auto required = [&](const std::string& name) {
+    const auto found = values.find(name);
+    if (found == values.end())
+      throw WizardUsageError(Cat("live ", *kind, ": ", name, " is required"));
+    return found->second;
+  };
+
+  LiveOptions options;
+  try {
+    ParseServerAddress(required("--server"), &options.session.host, &options.session.port);
+  } catch (const WizardError& error) {
+    throw WizardUsageError(error.what());
+  }
+  options.session.secret = ReadSecretFile(required("--secret-file"));
+  if (values.count("--tool")) options.session.tool = values["--tool"];
+  if (values.count("--reference")) options.session.reference = values["--reference"];
+  if (values.count("--poses")) {
+    options.session.poses = WholeNumber("--poses", values["--poses"], 1, 100000);
+  }
+  if (values.count("--timeout-s")) {
+    options.session.capture_timeout_s = Number("--timeout-s", values["--timeout-s"]);
+    if (options.session.capture_timeout_s <= 0) throw WizardUsageError("--timeout-s must be > 0");
+  }
+  if (given_flags.count("--yes") && given_flags.count("--no")) {
+    throw WizardUsageError("--yes and --no contradict each other");
+  }
+  if (given_flags.count("--yes")) options.answer = Answer::kYes;
+  if (given_flags.count("--no")) options.answer = Answer::kNo;
+  if (values.count("--accept-rms-mm")) {
+    options.accept_rms_mm = Number("--accept-rms-mm", values["--accept-rms-mm"]);
+  }
+  if (values.count("--accept-wobble-deg")) {
+    options.accept_wobble_deg = Number("--accept-wobble-deg", values["--accept-wobble-deg"]);
+  }
+  if (*kind == "points" || *kind == "surface") {
+    options.fixed_csv = required("--fixed");
+    if (values.count("--targets")) options.targets_csv = values["--targets"];
+    if (values.count("--fle-mm")) {
+      options.fle_mm = Number("--fle-mm", values["--fle-mm"]);
+      if (*options.fle_mm <= 0) throw WizardUsageError("--fle-mm must be > 0");
+    }
+    if (values.count("--image-frame")) options.image_frame = values["--image-frame"];
+    options.auto_match = given_flags.count("--auto-match") != 0;
+  }
+  if (*kind == "surface") {
+    options.surface_mesh = required("--surface");
+    if (values.count("--surface-points")) {
+      options.surface_points =
+          WholeNumber("--surface-points", values["--surface-points"], 6, 100000);
+    }
+    if (values.count("--spacing-mm")) {
+      options.spacing_mm = Number("--spacing-mm", values["--spacing-mm"]);
+      if (options.spacing_mm < 0 || options.spacing_mm > 100) {
+        throw WizardUsageError("--spacing-mm must be from 0 to 100");
+      }
+    }
+  }
+  return options;
+}
+
+int Conclude(WizardTerminal& terminal, bool acceptable, const std::string& why_not,
+             const std::string& question, const std::function<void()>& save) {
+  if (!acceptable) {
+    terminal.Say(Cat("NOT ACCEPTABLE: ", why_not, "; nothing is saved, the previous one stays"));
+    return kNotAcceptable;
+  }
+  if (!terminal.Ask(question)) {
+    terminal.Say("rejected: nothing is saved, the previous one stays in force");
+    return kRejected;
+  }
+  save();
+  return kSaved;
+}
+
+std::string XmlEscaped(const std::string& text) {
+  std::string escaped;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        escaped += "&amp;";
+        break;
+      case '<':
+        escaped += "&lt;";
+        break;
+      case '>':
+        escaped += "&gt;";
+        break;
+      case '"':
+        escaped += "&quot;";
+        break;
+      default:
+        escaped += c;
+    }
+  }
+  return escaped;
+}
+
+std::string PointText(const Eigen::Vector3d& point) {
+  return Cat("(", Fixed(point.x(), 2), ", ", Fixed(point.y(), 2), ", ", Fixed(point.z(), 2), ")");
+}
+
+int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::ostream& out,
+                  std::ostream& err) {
+  std::string kind;
+  try {
+    const LiveOptions options = ParseLiveArguments(args, &kind);
+    // Files first: a wrong path is found before the technician starts moving the tools.
+    if (!options.fixed_csv.empty()) registration::ReadPointCsv(options.fixed_csv);
+    if (!options.targets_csv.empty()) registration::ReadPointCsv(options.targets_csv);
+    if (!options.surface_mesh.empty()) registration::LoadTriangleMesh(options.surface_mesh);
+    WizardTerminal terminal(in, out, options.answer, isatty(STDOUT_FILENO) == 1);
+    WizardSession session(options.session);
+    session.WaitForStream(1.0);
+    terminal.Say(Cat("ostnav-calibrate live ", kind, ": connected to ostnav-server at ",
+                     options.session.host, ":", std::to_string(options.session.port), "; ",
+                     session.Visibility({options.session.tool, options.session.reference})));
+    if (kind == "pivot") return RunPivotWizard(session, terminal, options);
+    if (kind == "axis") return RunAxisWizard(session, terminal, options);
+    if (kind == "points") return RunPointsWizard(session, terminal, options);
+    return RunSurfaceWizard(session, terminal, options);
+  } catch (const WizardUsageError& error) {
+    err << "ostnav-calibrate live: " << error.what() << "\nusage:\n" << kLiveUsage;
+    return kError;
+  } catch (const RefusedInput& error) {
+    out << std::endl;
+    err << "ostnav-calibrate live " << kind << ": NOT ACCEPTABLE: " << error.what()
+        << "; nothing is saved\n";
+    return kNotAcceptable;
+  } catch (const std::exception& error) {
+    out << std::endl;
+    err << "ostnav-calibrate live " << kind << ": error: " << error.what() << "\n";
+    return kError;
+  }
+}
+
+}  // namespace ostnav::wizards
