@@ -599,11 +599,12 @@ DeviceSetConfig ReadDeviceSet(const ConfigNode& root) {
       const auto [it, inserted] = tool_paths.emplace(config.tools.back().name, element.path());
       const ToolConfig* first = config.FindTool(config.tools.back().name);
       if (!inserted && first->device != config.tools.back().device) {
-        // One tool seen by two sources is what the fusion point (server/fusion.h) is for.
+        // One tool seen by two sources is what the "fusion" section (server/fusion.h) is for.
         element.FailAt("device", "the tool " + Quote(it->first) + " is already fed by device " +
                                      Quote(first->device) + " (" + it->second +
-                                     "): fusing two devices feeding one tool is not supported "
-                                     "yet, so each tool has one device");
+                                     "): a tool belongs to one device; to track it with several, "
+                                     "list their transforms as the sources of one output in "
+                                     "\"fusion\"");
       }
       if (!inserted) {
         element.FailAt("name",

@@ -87,8 +87,8 @@ wait_for_port() {
 }
 
 if want 1; then
-step "1. The device set of the virtual operating room (configs/demo.json)"
-if have ostnav-config; then "$bin/ostnav-config" check "$root/configs/demo.json"; fi
+step "1. The device set of the virtual operating room (configs/demo-hybrid.json: a simulated Polaris and two AprilTag cameras, fused)"
+if have ostnav-config; then "$bin/ostnav-config" check "$root/configs/demo-hybrid.json"; fi
 
 fi
 if want 2; then
@@ -138,10 +138,10 @@ fi
 fi
 if want 5; then
 rm -rf "$snapshots"
-step "5. The session for ${seconds} s: the tracking server on the virtual operating room (it starts the simulator), the HMD client drawing the scene for both eyes, and the live status"
+step "5. The session for ${seconds} s: the tracking server on the virtual operating room (it starts the simulator: a Polaris and two cameras rendering the tags on the reference and the stylus, fused by covariance), the HMD client drawing the scene for both eyes, and the live status"
 if have ostnav-server && have ostnav-sim; then
   # stdout: the address, the published transforms and a health line every 5 s; the log to a file.
-  start "$bin/ostnav-server" --config "$root/configs/demo.json" --duration $((seconds + 10)) \
+  start "$bin/ostnav-server" --config "$root/configs/demo-hybrid.json" --duration $((seconds + 10)) \
     > "$out/server.out" 2> "$out/server.log"
   server_pid=$!
   wait_for_port 18944 || echo "(the server is not listening yet; its log: $out/server.log)"

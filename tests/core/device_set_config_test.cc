@@ -587,7 +587,7 @@ TEST_F(DeviceSetConfigTest, HmdSectionMistakesAreRefused) {
   EXPECT_EQ(missing.field_path(), "hmd.model_registration");
 }
 
-TEST_F(DeviceSetConfigTest, TwoDevicesFeedingOneToolAreRefusedUntilFusionExists) {
+TEST_F(DeviceSetConfigTest, TwoDevicesFeedingOneToolAreRefusedWithTheWayToFuseThem) {
   const ConfigError error = Refused(WithDevicesAndTools(
       R"([{"name": "Polaris", "type": "ndi", "model": "vicra", "transport": "tcp",
            "tcp": {"host": "127.0.0.1"}},
@@ -597,8 +597,9 @@ TEST_F(DeviceSetConfigTest, TwoDevicesFeedingOneToolAreRefusedUntilFusionExists)
           {"name": "Stylus", "device": "Vega", "rom": "tools/stylus.rom"}])"));
   EXPECT_EQ(error.field_path(), "tools[1].device");
   EXPECT_EQ(error.reason(),
-            "the tool \"Stylus\" is already fed by device \"Polaris\" (tools[0]): fusing two "
-            "devices feeding one tool is not supported yet, so each tool has one device");
+            "the tool \"Stylus\" is already fed by device \"Polaris\" (tools[0]): a tool "
+            "belongs to one device; to track it with several, list their transforms as the "
+            "sources of one output in \"fusion\"");
 }
 
 }  // namespace
