@@ -19,6 +19,7 @@ foreach(entry
     "igtl_server|ostnav_server"
     "hmd_render|ostnav_hmd_client"
     "camera|ostnav_server"
+    "fusion|ostnav_server"
     "sim_camera|ostnav_sim")
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
