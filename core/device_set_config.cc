@@ -371,6 +371,8 @@ CameraDeviceConfig ReadCamera(const ConfigNode& node, const std::string& device_
   camera.pixel_noise_px =
       node.Optional<double>("pixel_noise_px", camera.pixel_noise_px, InRange(0.001, 10.0));
   camera.roi = node.Has("roi") ? ReadCameraRoi(node.Child("roi")) : CameraRoiConfig{};
+  if (node.Has("validity_s"))
+    camera.validity_s = node.Required<double>("validity_s", InRange(0.001, 10.0));
   node.RejectUnknownKeys();
   return camera;
 }

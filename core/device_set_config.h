@@ -147,6 +147,9 @@ struct CameraDeviceConfig {
   CameraDetectorConfig detector;
   double pixel_noise_px = 0.25;  // corner noise for the covariance (calibrated)
   CameraRoiConfig roi;
+  // How long a pose stays valid after its exposure; two frame periods plus a detection
+  // allowance if unset. A loaded machine that detects slowly needs more.
+  std::optional<double> validity_s;
 };
 
 struct DeviceConfig {

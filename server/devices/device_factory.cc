@@ -24,6 +24,7 @@ std::unique_ptr<Device> MakeCameraDevice(const DeviceConfig& config, const Devic
   device.pose.tag.sigma_px = camera.pixel_noise_px;
   device.bodies = camera.layouts;
   device.frame_rate_hz = camera.frame_rate_hz;
+  device.validity_s = camera.validity_s.value_or(0.0);
   device.roi.enabled = camera.roi.enabled;
   device.roi.full_frame_every = camera.roi.full_frame_every;
   device.roi.margin_px = camera.roi.margin_px;

@@ -158,6 +158,16 @@ TEST_F(CameraConfigTest, DefaultsAndEachSourceType) {
   EXPECT_EQ(igtl.source.igtl->device_name, "CamA");  // the device's name
 }
 
+TEST_F(CameraConfigTest, TheValidityWindowIsTheDevicesUnlessGiven) {
+  EXPECT_FALSE(Load(Minimal(R"({"type": "v4l2"})")).devices[0].camera->validity_s.has_value());
+  const CameraDeviceConfig slow =
+      *Load(Minimal(R"({"type": "v4l2"})", R"(, "validity_s": 0.3)")).devices[0].camera;
+  ASSERT_TRUE(slow.validity_s.has_value());
+  EXPECT_DOUBLE_EQ(*slow.validity_s, 0.3);
+  const ConfigError error = Refused(Minimal(R"({"type": "v4l2"})", R"(, "validity_s": 0)"));
+  EXPECT_EQ(error.field_path(), "devices[0].camera.validity_s");
+}
+
 TEST_F(CameraConfigTest, AFrameRateAboveTheSourcesIsAWarning) {
   const DeviceSetConfig config = Load(Minimal(
       R"({"type": "folder", "folder": "frames", "rate_hz": 5})", R"(, "frame_rate_hz": 30)"));

@@ -62,6 +62,23 @@ class RenderedSource : public server::CameraFrameSource {
   int frames_, occluded_from_, index_ = 0;
 };
 
+TEST(CameraDevice, ThePosesValidityWindowIsTwoPeriodsAndAnAllowanceUnlessConfigured) {
+  const Rigid3 truth = camera_test::TiltedPose(550, 30, 60);
+  server::CameraDeviceOptions options;
+  options.intrinsics = camera_test::IntrinsicsOf(camera_test::TestCamera());
+  options.bodies = {Plate()};
+  options.frame_rate_hz = 20;
+  {
+    server::CameraDevice device(options,
+                                std::make_unique<RenderedSource>(options.bodies[0], truth, 1, 1));
+    EXPECT_NEAR(device.LiveTransforms()[0].validity_window_s, 2.0 / 20 + 0.05, 1e-12);
+  }
+  options.validity_s = 0.4;
+  server::CameraDevice device(options,
+                              std::make_unique<RenderedSource>(options.bodies[0], truth, 1, 1));
+  EXPECT_DOUBLE_EQ(device.LiveTransforms()[0].validity_window_s, 0.4);
+}
+
 TEST(CameraDevice, DeliversBodyPosesWithCovarianceThenMissingWhenOccludedAndOnStop) {
   const Rigid3 truth = camera_test::TiltedPose(550, 30, 60);
   server::CameraDeviceOptions options;

@@ -17,6 +17,15 @@ namespace {
 // is two frame periods plus this allowance for the detection itself.
 constexpr double kProcessingAllowance_s = 0.05;
 
+}  // namespace
+
+double CameraDevice::ValidityWindow() const {
+  return options_.validity_s > 0 ? options_.validity_s
+                                 : 2.0 / options_.frame_rate_hz + kProcessingAllowance_s;
+}
+
+namespace {
+
 RoiSchedulerOptions AlignedToDecimation(RoiSchedulerOptions roi, double decimation) {
   roi.alignment_px = 4 * std::max(1, static_cast<int>(std::lround(decimation)));
   return roi;
@@ -55,7 +64,7 @@ std::string CameraDevice::TransformName(const TagLayout& body) const {
 std::vector<LiveTransformSpec> CameraDevice::LiveTransforms() const {
   std::vector<LiveTransformSpec> specs;
   for (const TagLayout& body : options_.bodies)
-    specs.push_back({TransformName(body), 2.0 / options_.frame_rate_hz + kProcessingAllowance_s});
+    specs.push_back({TransformName(body), ValidityWindow()});
   return specs;
 }
 
@@ -145,7 +154,7 @@ void CameraDevice::DeliverAllMissing(double time_s) {
 }
 
 void CameraDevice::Run() {
-  const double stall_s = 2.0 / options_.frame_rate_hz + kProcessingAllowance_s;
+  const double stall_s = ValidityWindow();
   while (!stop_) {
     std::optional<CameraImage> image;
     try {

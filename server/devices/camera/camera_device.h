@@ -72,6 +72,9 @@ struct CameraDeviceOptions {
   BodyPoseOptions pose;
   std::vector<TagLayout> bodies;
   double frame_rate_hz = 30;
+  // How long a pose stays valid after its exposure (and how long without a frame is a stall);
+  // 0: two frame periods plus a detection allowance.
+  double validity_s = 0;
   double previous_pose_max_age_s = 0.5;
   // Detection in regions around the tracked bodies' tags (roi_scheduler.h). Its alignment_px
   // is set from the detector's decimation.
@@ -100,6 +103,7 @@ class CameraDevice : public Device {
  private:
   void Run();
   std::string TransformName(const TagLayout& body) const;
+  double ValidityWindow() const;  // options_.validity_s, or two periods plus an allowance
   // Every body MISSING at time_s: when the source stalls or ends after OK poses, and on Stop.
   void DeliverAllMissing(double time_s);
 
