@@ -234,7 +234,10 @@ void BM_CameraDeviceFrame(benchmark::State& state) {
   server::CameraDeviceOptions options;
   options.intrinsics = scene.intrinsics;
   options.bodies = sequence.bodies;
-  options.roi.enabled = state.range(0) == 1;
+  // roi:0 every frame full; roi:1 regions with a full frame every 10th; roi:2 the same with the
+  // full frames searched at decimation 4 (then measured at 2 in regions).
+  options.roi.enabled = state.range(0) >= 1;
+  if (state.range(0) == 2) options.roi.search_decimation = 4;
   server::CameraDevice device(options, std::make_unique<NoSource>());
   std::vector<server::CameraImage> frames = sequence.frames;  // stamped as they are played
   const int n = static_cast<int>(frames.size());
@@ -257,7 +260,12 @@ void BM_CameraDeviceFrame(benchmark::State& state) {
       roi.frames ? static_cast<double>(roi.full_frames) / roi.frames : 0;
   state.counters["region_pixel_fraction"] = roi.region_pixel_fraction;
 }
-BENCHMARK(BM_CameraDeviceFrame)->ArgName("roi")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraDeviceFrame)
+    ->ArgName("roi")
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_FuseThreeCameras(benchmark::State& state) {
   std::vector<server::PoseEstimate> estimates(3);

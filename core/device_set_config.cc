@@ -298,6 +298,8 @@ CameraRoiConfig ReadCameraRoi(const ConfigNode& node) {
   roi.full_frame_every =
       node.Optional<int>("full_frame_every", roi.full_frame_every, InRange(1, 1000));
   roi.margin_px = node.Optional<int>("margin_px", roi.margin_px, InRange(0, 1000));
+  roi.search_decimation =
+      node.Optional<double>("search_decimation", roi.search_decimation, InRange(0.0, 8.0));
   node.RejectUnknownKeys();
   return roi;
 }

@@ -135,6 +135,7 @@ struct CameraRoiConfig {
   bool enabled = true;
   int full_frame_every = 10;
   int margin_px = 40;
+  double search_decimation = 0;  // 0: full frames at the detector's decimation
 };
 
 struct CameraDeviceConfig {

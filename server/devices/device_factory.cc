@@ -28,6 +28,7 @@ std::unique_ptr<Device> MakeCameraDevice(const DeviceConfig& config, const Devic
   device.roi.enabled = camera.roi.enabled;
   device.roi.full_frame_every = camera.roi.full_frame_every;
   device.roi.margin_px = camera.roi.margin_px;
+  device.roi.search_decimation = camera.roi.search_decimation;
   return std::make_unique<CameraDevice>(device, MakeCameraFrameSource(config, options));
 }
 

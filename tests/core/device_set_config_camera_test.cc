@@ -168,6 +168,19 @@ TEST_F(CameraConfigTest, TheValidityWindowIsTheDevicesUnlessGiven) {
   EXPECT_EQ(error.field_path(), "devices[0].camera.validity_s");
 }
 
+TEST_F(CameraConfigTest, TheCoarseFullFrameSearchIsOffUnlessGiven) {
+  EXPECT_DOUBLE_EQ(Load(Minimal(R"({"type": "v4l2"})")).devices[0].camera->roi.search_decimation,
+                   0);
+  const CameraDeviceConfig coarse =
+      *Load(Minimal(R"({"type": "v4l2"})", R"(, "roi": {"search_decimation": 4})"))
+           .devices[0]
+           .camera;
+  EXPECT_DOUBLE_EQ(coarse.roi.search_decimation, 4);
+  const ConfigError error =
+      Refused(Minimal(R"({"type": "v4l2"})", R"(, "roi": {"search_decimation": 9})"));
+  EXPECT_EQ(error.field_path(), "devices[0].camera.roi.search_decimation");
+}
+
 TEST_F(CameraConfigTest, AFrameRateAboveTheSourcesIsAWarning) {
   const DeviceSetConfig config = Load(Minimal(
       R"({"type": "folder", "folder": "frames", "rate_hz": 5})", R"(, "frame_rate_hz": 30)"));

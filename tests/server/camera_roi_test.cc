@@ -115,6 +115,34 @@ TEST(CameraRoi, RegionPosesEqualFullFramePosesOnAMovingPlate) {
   EXPECT_LT(stats.region_pixel_fraction, 0.5);
 }
 
+TEST(CameraRoi, ACoarseFullFrameSearchKeepsTheDetectorsAccuracy) {
+  // Every frame a full-frame one (full_frame_every 1), found at decimation 4 and measured at the
+  // detector's 2 in regions around what was found: the poses equal a plain full-frame search's.
+  const TagLayout plate = Plate("Reference", 20);
+  server::CameraDeviceOptions coarse_options = Options({plate}, true, 1);
+  coarse_options.roi.search_decimation = 4;
+  server::CameraDevice coarse(coarse_options, std::make_unique<NoSource>());
+  server::CameraDevice full(Options({plate}, false), std::make_unique<NoSource>());
+  sim::TagRenderer renderer(camera_test::TestCamera());
+  double worst_mm = 0, worst_deg = 0;
+  for (int k = 0; k < 12; ++k) {
+    sim::RenderOptions render;
+    render.seed = 700 + k;
+    const server::CameraImage image =
+        ToImage(renderer.Render({SimBody(plate, SweepPose(2 * k))}, render), 0.033 * k);
+    const TimedPose a = coarse.Process(image).samples.at(0).pose;
+    const TimedPose b = full.Process(image).samples.at(0).pose;
+    ASSERT_TRUE(b.ok()) << "full frame lost the plate at frame " << k;
+    ASSERT_TRUE(a.ok()) << "the coarse search lost the plate at frame " << k;
+    worst_mm = std::max(worst_mm, TranslationError(a.transform, b.transform));
+    worst_deg = std::max(worst_deg, RotationErrorDeg(a.transform, b.transform));
+  }
+  // The same tolerances as regions against full frames (the same region-border effect).
+  EXPECT_LT(worst_mm, 0.06);
+  EXPECT_LT(worst_deg, 0.04);
+  EXPECT_EQ(coarse.roi().statistics().full_frames, 12u);
+}
+
 TEST(CameraRoi, ABodyEnteringTheViewIsFoundWithinFullFrameEveryFrames) {
   const TagLayout reference = Plate("Reference", 20);
   const TagLayout pointer = Plate("Pointer", 40, 30);

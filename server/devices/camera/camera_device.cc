@@ -40,6 +40,11 @@ CameraDevice::CameraDevice(CameraDeviceOptions options, std::unique_ptr<CameraFr
       roi_(AlignedToDecimation(options_.roi, options_.detector.decimation), options_.intrinsics,
            options_.bodies) {
   if (options_.bodies.empty()) throw std::invalid_argument("camera device: no bodies to track");
+  if (options_.roi.search_decimation > options_.detector.decimation) {
+    TagDetectorOptions coarse = options_.detector;
+    coarse.decimation = options_.roi.search_decimation;
+    finder_ = std::make_unique<TagDetector>(coarse);
+  }
   if (!source_) throw std::invalid_argument("camera device: no frame source");
   if (!(options_.frame_rate_hz > 0))
     throw std::invalid_argument("camera device: frame_rate_hz must be positive");
@@ -94,7 +99,7 @@ DeviceFrame CameraDevice::Process(const CameraImage& image) {
   const GrayImageView view{image.pixels.data(), image.width, image.height, image.width};
   const DetectionPlan plan = roi_.Plan(image.timestamp_s, image.width, image.height);
   const std::vector<TagDetection> tags =
-      plan.full_frame ? detector_.Detect(view) : detector_.DetectInRegions(view, plan.regions);
+      plan.full_frame ? DetectFullFrame(view) : detector_.DetectInRegions(view, plan.regions);
   frame.host_receive_s = NowSeconds();
   ++frames_;
   tags_seen_ += tags.size();
@@ -126,6 +131,30 @@ DeviceFrame CameraDevice::Process(const CameraImage& image) {
     roi_statistics_ = roi_.statistics();
   }
   return frame;
+}
+
+std::vector<TagDetection> CameraDevice::DetectFullFrame(const GrayImageView& view) {
+  if (!finder_) return detector_.Detect(view);
+  std::vector<PixelRegion> regions;
+  const int align = roi_.options().alignment_px;
+  const int margin = roi_.options().margin_px;
+  for (const TagDetection& tag : finder_->Detect(view)) {
+    double x0 = tag.corners_px[0].x(), x1 = x0, y0 = tag.corners_px[0].y(), y1 = y0;
+    for (const Eigen::Vector2d& c : tag.corners_px) {
+      x0 = std::min(x0, c.x());
+      x1 = std::max(x1, c.x());
+      y0 = std::min(y0, c.y());
+      y1 = std::max(y1, c.y());
+    }
+    // Grown by the margin, the origin on the alignment grid (as the scheduler's regions).
+    const int left = std::max(0, (static_cast<int>(std::floor(x0)) - margin) / align * align);
+    const int top = std::max(0, (static_cast<int>(std::floor(y0)) - margin) / align * align);
+    const int right = std::min(view.width, static_cast<int>(std::ceil(x1)) + margin + 1);
+    const int bottom = std::min(view.height, static_cast<int>(std::ceil(y1)) + margin + 1);
+    if (right > left && bottom > top) regions.push_back({left, top, right - left, bottom - top});
+  }
+  if (regions.empty()) return {};
+  return detector_.DetectInRegions(view, MergeOverlappingRegions(std::move(regions)));
 }
 
 void CameraDevice::Start(DeviceFrameCallback callback) {

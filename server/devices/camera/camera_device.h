@@ -104,12 +104,17 @@ class CameraDevice : public Device {
   void Run();
   std::string TransformName(const TagLayout& body) const;
   double ValidityWindow() const;  // options_.validity_s, or two periods plus an allowance
+  // The tags of a full-frame plan: detector_ on the whole image, or finder_ then detector_ in
+  // the regions around what it found.
+  std::vector<TagDetection> DetectFullFrame(const GrayImageView& view);
   // Every body MISSING at time_s: when the source stalls or ends after OK poses, and on Stop.
   void DeliverAllMissing(double time_s);
 
   CameraDeviceOptions options_;
   std::unique_ptr<CameraFrameSource> source_;
   TagDetector detector_;
+  // The full-frame finder at roi.search_decimation, when it is coarser than detector_'s.
+  std::unique_ptr<TagDetector> finder_;
   RoiScheduler roi_;
   DeviceFrameCallback callback_;
   std::thread thread_;

@@ -37,6 +37,11 @@ struct RoiSchedulerOptions {
   // Region origins are multiples of this: 4 x the decimation keeps the library's 4x4 threshold
   // tiles of the decimated image where a full-frame search has them.
   int alignment_px = 8;
+  // 0: a full-frame search detects at the detector's decimation. Above it (3 or 4): the full
+  // frame is only searched for tags at this coarser decimation (a fraction of the cost), and the
+  // tags found are then detected again in regions at the detector's decimation, so every pose
+  // keeps its accuracy. Tags too small for the coarse search are not found new.
+  double search_decimation = 0;
 };
 
 struct DetectionPlan {
