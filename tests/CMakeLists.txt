@@ -130,6 +130,10 @@ if(TARGET tools_tests AND TARGET ostnav_igtl AND TARGET ostnav-server AND TARGET
   target_link_libraries(tools_tests PRIVATE ostnav_igtl)
   add_dependencies(tools_tests ostnav-server ostnav-sim)
 endif()
+# ostnav-verify --live's test plans the block's holes as the wizard does (verify/live_touches.h).
+if(TARGET tools_tests AND TARGET ostnav_verify)
+  target_link_libraries(tools_tests PRIVATE ostnav_verify)
+endif()
 
 # `make demo` as CI runs it (tools/demo.sh with a small DEMO_SECONDS, and Ctrl-C in the middle).
 # Its own executable so its tests run alone: the demo uses the fixed ports of configs/demo.json.

@@ -25,12 +25,13 @@ if(TARGET ostnav-calibrate AND TARGET ostnav_hmd_client)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_hmd_wizard)
   target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_HMD_WIZARD=1)
 endif()
-# The live wizards (ostnav-calibrate live pivot|axis|points|surface): a library of their own,
-# linked into ostnav-calibrate; they reach ostnav-server through its OpenIGTLink commands.
+# The live wizards (ostnav-calibrate live pivot|axis|points|surface|hand-eye): a library of
+# their own, linked into ostnav-calibrate; they reach ostnav-server through its OpenIGTLink commands.
 if(TARGET ostnav-calibrate AND TARGET ostnav_server AND TARGET ostnav_igtl)
   add_library(ostnav_live_wizards wizards/wizard_terminal.cc wizards/wizard_session.cc
     wizards/live_wizard.cc wizards/fiducial_registration.cc wizards/pivot_wizard.cc
-    wizards/axis_wizard.cc wizards/points_wizard.cc wizards/surface_wizard.cc)
+    wizards/axis_wizard.cc wizards/points_wizard.cc wizards/surface_wizard.cc
+    wizards/hand_eye_wizard.cc)
   target_link_libraries(ostnav_live_wizards
     PUBLIC ostnav_server ostnav_igtl ostnav_registration ostnav_calibration ostnav_core)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_live_wizards)
@@ -50,3 +51,13 @@ ostnav_program(ostnav-tags tags_main.cc ostnav_server ostnav_core opencv_imgcode
   nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-verify verify_main.cc ostnav_verify ostnav_sim ostnav_preop ostnav_core
   nlohmann_json::nlohmann_json)
+# ostnav-verify --live: the live accuracy-block verification through ostnav-server, on the live
+# wizards' session (tools/wizards/verify_wizard.h).
+if(TARGET ostnav-verify AND TARGET ostnav_live_wizards)
+  add_library(ostnav_verify_wizard wizards/verify_wizard.cc)
+  target_link_libraries(ostnav_verify_wizard
+    PUBLIC ostnav_live_wizards ostnav_verify ostnav_preop ostnav_core
+    PRIVATE nlohmann_json::nlohmann_json)
+  target_link_libraries(ostnav-verify PRIVATE ostnav_verify_wizard)
+  target_compile_definitions(ostnav-verify PRIVATE OSTNAV_LIVE_VERIFY=1)
+endif()

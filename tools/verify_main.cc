@@ -41,6 +41,9 @@
 // stderr. Everything follows from --seed. Exit codes: 0 the verification passed its acceptance
 // limits; 2 refused input (a wrong command line, data a calibration refuses) or a verification that
 // failed its limits; 1 other errors.
+//
+// --live runs the session with a real tracker through a running ostnav-server: the wizard tells
+// which hole to touch next and takes each touch hands-free (tools/wizards/verify_wizard.h).
 #include "calibration/spaam_session.h"
 #include "core/pose_status.h"
 #include "core/refused_input.h"
@@ -56,6 +59,10 @@
 #include "verify/hmd_overlay.h"
 #include "verify/s1_evaluation.h"
 #include "verify/s1_plan.h"
+
+#ifdef OSTNAV_LIVE_VERIFY
+#include "tools/wizards/verify_wizard.h"
+#endif
 
 #include <nlohmann/json.hpp>
 
@@ -216,7 +223,11 @@ Options ParseArguments(int argc, char** argv) {
     }
   }
   if (!o.simulate) {
-    throw UsageError("only --simulate is available so far (live sessions are to come)");
+#ifdef OSTNAV_LIVE_VERIFY
+    throw UsageError("--simulate or --live is needed");
+#else
+    throw UsageError("--simulate is needed (this build has no --live)");
+#endif
   }
   if (o.out.empty()) throw UsageError("--out DIR is required");
   return o;
@@ -715,11 +726,24 @@ int Run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef OSTNAV_LIVE_VERIFY
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  if (std::find(args.begin(), args.end(), "--live") != args.end()) {
+    if (std::find(args.begin(), args.end(), "--simulate") != args.end()) {
+      std::cerr << "ostnav-verify: --live and --simulate exclude each other\n" << kUsage;
+      return 2;
+    }
+    return ostnav::wizards::RunLiveVerification(args, std::cin, std::cout, std::cerr);
+  }
+#endif
   Options options;
   try {
     options = ParseArguments(argc, argv);
   } catch (const UsageError& e) {
     std::cerr << "ostnav-verify: " << e.what() << "\n" << kUsage;
+#ifdef OSTNAV_LIVE_VERIFY
+    std::cerr << ostnav::wizards::kLiveVerifyUsage;
+#endif
     return 2;
   }
   try {

@@ -53,13 +53,15 @@ const char* ToString(CaptureKind kind) {
       return "landmarks";
     case CaptureKind::kSurface:
       return "surface";
+    case CaptureKind::kHandEye:
+      return "hand-eye";
   }
   return "unknown";
 }
 
 std::optional<CaptureKind> CaptureKindFromString(std::string_view text) {
   for (CaptureKind kind : {CaptureKind::kPivot, CaptureKind::kAxis, CaptureKind::kPoints,
-                           CaptureKind::kLandmarks, CaptureKind::kSurface}) {
+                           CaptureKind::kLandmarks, CaptureKind::kSurface, CaptureKind::kHandEye}) {
     if (text == ToString(kind)) return kind;
   }
   return std::nullopt;
@@ -79,6 +81,14 @@ CalibrationCapture::CalibrationCapture(CaptureSpec spec, const TransformReposito
   if (spec_.kind == CaptureKind::kLandmarks && !spec_.tip_in_tool_mm) {
     throw std::invalid_argument("landmarks capture: the tip in the tool frame is needed");
   }
+  if (spec_.kind == CaptureKind::kHandEye) {
+    try {
+      camera_name_ = TransformName(spec_.camera_tool, spec_.camera_frame).ToString();
+    } catch (const TransformNameError& error) {
+      throw std::invalid_argument(std::string("hand-eye capture: camera tool and camera frame: ") +
+                                  error.what());
+    }
+  }
   if (spec_.novelty) novelty_.emplace(*spec_.novelty);
   if (spec_.kind == CaptureKind::kLandmarks) {
     landmark_detector_.emplace(*spec_.tip_in_tool_mm, spec_.landmark_options);
@@ -86,6 +96,31 @@ CalibrationCapture::CalibrationCapture(CaptureSpec spec, const TransformReposito
 }
 
 void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
+  if (spec_.kind == CaptureKind::kHandEye) {
+    // A pair at the camera's sample time: the tracker interpolated there, once it has a sample
+    // at or after it (until then the pair waits for a later frame).
+    if (!repository_) return;
+    const TransformResult camera =
+        repository_->Get(spec_.camera_tool, spec_.camera_frame, frame.time_s);
+    if (camera.pose.timestamp_s <= 0) return;  // never seen, or no path
+    {
+      std::lock_guard lock(mutex_);
+      if (last_camera_time_s_ && *last_camera_time_s_ == camera.pose.timestamp_s) return;
+    }
+    TimedPose tracker;
+    if (camera.ok()) {
+      const TransformResult latest = repository_->Get(spec_.tool, spec_.reference, frame.time_s);
+      if (latest.ok() && latest.pose.timestamp_s < camera.pose.timestamp_s) return;
+      tracker = latest.ok()
+                    ? repository_->GetAt(spec_.tool, spec_.reference, camera.pose.timestamp_s).pose
+                    : latest.pose;
+    } else {
+      tracker = repository_->Get(spec_.tool, spec_.reference, frame.time_s).pose;
+    }
+    tracker.timestamp_s = camera.pose.timestamp_s;
+    AddPair(tracker, camera.pose);
+    return;
+  }
   if (const PublishedTransform* published = frame.Find(captured_name_)) {
     AddSample(published->pose);
   } else if (repository_) {
@@ -111,6 +146,28 @@ void CalibrationCapture::AddSample(const TimedPose& tool_to_reference) {
     return;
   }
   samples_.push_back(tool_to_reference);
+  if (ok) ++taken_;
+}
+
+void CalibrationCapture::AddPair(const TimedPose& tool_to_reference,
+                                 const TimedPose& tags_to_camera) {
+  std::lock_guard lock(mutex_);
+  if (taken_ >= spec_.wanted_poses) return;
+  if (last_camera_time_s_ && *last_camera_time_s_ == tags_to_camera.timestamp_s) return;
+  last_camera_time_s_ = tags_to_camera.timestamp_s;
+  const bool ok = tool_to_reference.ok() && tags_to_camera.ok();
+  if (ok && novelty_ && !novelty_->Accept(tool_to_reference)) {
+    ++redundant_;
+    return;
+  }
+  if (!ok && samples_.size() >= static_cast<std::size_t>(spec_.wanted_poses) + kExtraSamples) {
+    return;
+  }
+  TimedPose tracker = tool_to_reference;
+  // A pair counts only when both sides are OK; the tracker's side carries the pair's status.
+  if (!ok && tracker.ok()) tracker.status = tags_to_camera.status;
+  samples_.push_back(tracker);
+  camera_samples_.push_back(tags_to_camera);
   if (ok) ++taken_;
 }
 
@@ -141,11 +198,13 @@ CaptureProgress CalibrationCapture::Progress() const {
 
 CaptureResult CalibrationCapture::Finish() const {
   std::vector<TimedPose> samples;
+  std::vector<TimedPose> camera_samples;
   CaptureResult result;
   result.spec = spec_;
   {
     std::lock_guard lock(mutex_);
     samples = samples_;
+    camera_samples = camera_samples_;
     result.taken = taken_;
     result.redundant = redundant_;
     result.skipped = static_cast<int>(samples_.size()) - taken_;
@@ -163,6 +222,10 @@ CaptureResult CalibrationCapture::Finish() const {
       frame.frame_number = static_cast<std::int64_t>(i);
       frame.transforms.push_back(
           {captured_name_, samples[i].transform.matrix(), samples[i].status});
+      if (i < camera_samples.size()) {
+        frame.transforms.push_back(
+            {camera_name_, camera_samples[i].transform.matrix(), camera_samples[i].status});
+      }
       sequence.frames.push_back(std::move(frame));
     }
     WriteSequenceFile(spec_.sequence_file, sequence);
@@ -235,6 +298,32 @@ CaptureResult CalibrationCapture::Finish() const {
         throw RefusedInput(reason.str());
       }
       result.acceptable = false;  // registration input, not a calibration
+      break;
+    }
+    case CaptureKind::kHandEye: {
+      std::vector<calibration::HandEyePose> pairs;
+      for (std::size_t i = 0; i < samples.size() && i < camera_samples.size(); ++i) {
+        if (samples[i].ok() && camera_samples[i].ok()) {
+          pairs.push_back({samples[i].transform, camera_samples[i].transform});
+        }
+      }
+      result.hand_eye = calibration::CalibrateHandEye(pairs, spec_.hand_eye_options);
+      result.transform_name = TransformName(spec_.camera_frame, spec_.reference).ToString();
+      result.transform = result.hand_eye->camera_to_tracker;
+      result.second_transform_name = TransformName(spec_.camera_tool, spec_.tool).ToString();
+      result.second_transform = result.hand_eye->tags_to_markers;
+      // CalibrateHandEye refuses degenerate motion; more than a fifth of the pairs outliers says
+      // the two sides do not describe one rigid body.
+      const int usable = static_cast<int>(pairs.size());
+      result.acceptable = result.hand_eye->outlier_count * 5 <= usable;
+      result.quality = result.acceptable ? "good" : "poor";
+      if (!result.acceptable) {
+        std::ostringstream reason;
+        reason << result.hand_eye->outlier_count << " of " << usable
+               << " pose pairs are outliers (at most a fifth): the tags may not be rigid on the "
+                  "markers, or one side is wrong";
+        result.quality_reason = reason.str();
+      }
       break;
     }
   }

@@ -21,6 +21,15 @@
 //  - surface: tip positions streamed while the user sweeps the anatomy (the tool is the tip frame,
 //    "StylusTip"): the tool's origin in the reference frame, one point per novel pose (at least
 //    spec.novelty's translation from the last point taken); wanted_poses is the number of points.
+//  - hand-eye: pose pairs of one body seen by the tracker and by a camera (calibration/hand_eye.h,
+//    AX = YB): the tool is the body's marker frame ("Reference") in the tracker's frame
+//    (reference "Tracker"), spec.camera_tool its tag frame ("ReferenceTags") in
+//    spec.camera_frame ("CamA"). Pairs are taken at the camera's sample times: the camera's
+//    latest <CameraTool>To<CameraFrame>, and <Tool>To<Reference> interpolated at its timestamp
+//    (GetAt) once the tracker has a sample at or after it; a pair counts as taken only when both
+//    are OK and the tracker pose is novel. The result is <CameraFrame>To<Reference>
+//    (CameraToTracker, the transform to accept) and <CameraTool>To<Tool> (TagsToMarkers, the
+//    second transform), with per-pair residuals.
 //
 // Only poses that add information are taken when spec.novelty is set
 // (calibration/pose_novelty.h: moved and turned enough since the last pose taken, SlicerIGT's
@@ -33,10 +42,12 @@
 // that are not OK are kept (the file shows them) but do not count as taken poses.
 //
 // Finish writes every kept sample to spec.sequence_file as <Tool>To<Reference> with its status
-// and timestamp, so `ostnav-calibrate pivot --recording F --tool StylusToReference` computes the
-// same result offline; it is written even when the calibration is refused (for diagnosis).
+// and timestamp (hand-eye: both transforms of each pair), so `ostnav-calibrate pivot --recording F
+// --tool StylusToReference` computes the same result offline; it is written even when the
+// calibration is refused (for diagnosis).
 
 #include "calibration/axis_calibration.h"
+#include "calibration/hand_eye.h"
 #include "calibration/landmark_detector.h"
 #include "calibration/pivot_calibration.h"
 #include "calibration/pose_novelty.h"
@@ -56,8 +67,9 @@
 
 namespace ostnav::server {
 
-enum class CaptureKind { kPivot, kAxis, kPoints, kLandmarks, kSurface };
-const char* ToString(CaptureKind kind);  // "pivot", "axis", "points", "landmarks", "surface"
+enum class CaptureKind { kPivot, kAxis, kPoints, kLandmarks, kSurface, kHandEye };
+// "pivot", "axis", "points", "landmarks", "surface", "hand-eye"
+const char* ToString(CaptureKind kind);
 std::optional<CaptureKind> CaptureKindFromString(std::string_view text);
 
 struct CaptureSpec {
@@ -73,6 +85,10 @@ struct CaptureSpec {
   std::optional<calibration::PoseNoveltyOptions> novelty;
   // Landmarks: the detector's rule (PLUS's defaults).
   calibration::LandmarkDetectorOptions landmark_options;
+  // Hand-eye: the body's tag frame ("ReferenceTags") and the camera frame ("CamA").
+  std::string camera_tool;
+  std::string camera_frame;
+  calibration::HandEyeOptions hand_eye_options;
 
   // "StylusToReference": the transform captured.
   std::string CapturedName() const { return TransformName(tool, reference).ToString(); }
@@ -104,6 +120,11 @@ struct CaptureResult {
   std::vector<calibration::Landmark> landmarks;
   // Surface: the tip positions taken, in the reference frame.
   std::vector<Eigen::Vector3d> surface_points_mm;
+  // Hand-eye: the solution; transform_name/transform is <CameraFrame>To<Reference> and
+  // second_transform_name/second_transform <CameraTool>To<Tool>.
+  std::optional<calibration::HandEyeResult> hand_eye;
+  std::optional<std::string> second_transform_name;
+  Rigid3 second_transform = Rigid3::Identity();
 
   // The calibration to accept (pivot, axis): "StylusTipToStylus" and its value. Not for points.
   std::optional<std::string> transform_name;
@@ -123,8 +144,11 @@ class CalibrationCapture {
 
   // From a FrameBus subscription (any thread): takes the frame's pose (see above).
   void OnFrame(const PublishedFrame& frame);
-  // Takes one sample of <Tool>To<Reference> directly.
+  // Takes one sample of <Tool>To<Reference> directly (not for hand-eye).
   void AddSample(const TimedPose& tool_to_reference);
+  // Hand-eye: takes one pair of one instant, <Tool>To<Reference> and <CameraTool>To<CameraFrame>
+  // (a pair with the camera timestamp of the previous one is not taken twice).
+  void AddPair(const TimedPose& tool_to_reference, const TimedPose& tags_to_camera);
 
   CaptureProgress Progress() const;
   const CaptureSpec& spec() const { return spec_; }
@@ -137,7 +161,10 @@ class CalibrationCapture {
   std::string captured_name_;
   const TransformRepository* repository_;
   mutable std::mutex mutex_;
-  std::vector<TimedPose> samples_;  // every kept sample, in order
+  std::vector<TimedPose> samples_;         // every kept sample, in order
+  std::vector<TimedPose> camera_samples_;  // hand-eye: the camera's side of each kept pair
+  std::string camera_name_;                // hand-eye: "ReferenceTagsToCamA"
+  std::optional<double> last_camera_time_s_;
   int taken_ = 0;
   int redundant_ = 0;
   std::optional<calibration::PoseNoveltyFilter> novelty_;

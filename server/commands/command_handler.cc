@@ -54,6 +54,8 @@ int DefaultPoses(CaptureKind kind) {
       return 4;
     case CaptureKind::kSurface:
       return 300;
+    case CaptureKind::kHandEye:
+      return 30;
   }
   return 300;
 }
@@ -70,6 +72,8 @@ std::optional<calibration::PoseNoveltyOptions> DefaultNovelty(CaptureKind kind, 
       return calibration::PoseNoveltyOptions{0.0, 5.0};
     case CaptureKind::kSurface:
       return calibration::PoseNoveltyOptions{spacing_mm, 0.0};
+    case CaptureKind::kHandEye:
+      return calibration::PoseNoveltyOptions{5.0, 5.0};
     case CaptureKind::kPoints:
     case CaptureKind::kLandmarks:
       return std::nullopt;
@@ -397,8 +401,8 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
   const std::optional<CaptureKind> kind = CaptureKindFromString(request.Get("Kind").value_or(""));
   if (!kind) {
     return Reply::Refused(
-        "StartCapture needs Kind=\"pivot\", \"axis\", \"points\", \"landmarks\" or "
-        "\"surface\"");
+        "StartCapture needs Kind=\"pivot\", \"axis\", \"points\", \"landmarks\", "
+        "\"surface\" or \"hand-eye\"");
   }
   CaptureSpec spec;
   spec.kind = *kind;
@@ -420,6 +424,28 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
   if (path.pose.status == PoseStatus::kInvalid && path.reason.rfind("no path", 0) == 0) {
     return Reply::Refused(
         Cat("cannot capture ", spec.tool, " in ", spec.reference, ": ", path.reason));
+  }
+  if (spec.kind == CaptureKind::kHandEye) {
+    spec.camera_tool = request.Get("CameraTool").value_or("");
+    spec.camera_frame = request.Get("Camera").value_or("");
+    if (spec.camera_tool.empty() || spec.camera_frame.empty()) {
+      return Reply::Refused(
+          "a hand-eye capture needs CameraTool (the tags' frame: \"ReferenceTags\") and Camera "
+          "(the camera frame: \"CamA\")");
+    }
+    for (const std::string* frame : {&spec.camera_tool, &spec.camera_frame}) {
+      if (!known(*frame)) return Reply::Refused(Cat("unknown frame '", *frame, "'"));
+    }
+    // The closed form (Shah) only: on simulated pairs (tests/server/hand_eye_capture_test.cc)
+    // the Ceres refinement of calibration/hand_eye.h moved CameraToTracker from 0.8 mm and
+    // 0.02 deg off the truth to 5 mm and 0.4 deg off, and flagged a sixth of clean pairs as
+    // outliers; until that is understood the wizard's result is the closed form's.
+    spec.hand_eye_options.refine = false;
+    const TransformResult seen = repository_.Get(spec.camera_tool, spec.camera_frame, now);
+    if (seen.pose.status == PoseStatus::kInvalid && seen.reason.rfind("no path", 0) == 0) {
+      return Reply::Refused(
+          Cat("cannot capture ", spec.camera_tool, " in ", spec.camera_frame, ": ", seen.reason));
+    }
   }
   spec.wanted_poses = DefaultPoses(spec.kind);
   if (const auto poses = request.Get("Poses")) {
@@ -461,7 +487,8 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
   }
 
   std::filesystem::create_directories(options_.captures_folder);
-  std::string stem = Capitalized(ToString(spec.kind));
+  std::string stem = spec.kind == CaptureKind::kHandEye ? std::string("HandEye")
+                                                        : Capitalized(ToString(spec.kind));
   stem += "Capture_";
   stem += spec.tool;
   stem += "_";
@@ -569,6 +596,30 @@ CommandHandler::Reply CommandHandler::StopCapture() {
     reply.Add("Points", PointList(result.surface_points_mm));
     message << result.surface_points_mm.size() << " surface points in " << spec.reference;
   }
+  if (result.hand_eye) {
+    const calibration::HandEyeResult& hand_eye = *result.hand_eye;
+    int outliers = 0;
+    std::vector<double> flags;
+    for (bool outlier : hand_eye.outlier) {
+      flags.push_back(outlier ? 1.0 : 0.0);
+      outliers += outlier ? 1 : 0;
+    }
+    reply.Add("Usable", std::to_string(hand_eye.outlier.size()));
+    reply.Add("Inliers",
+              std::to_string(hand_eye.outlier.size() - static_cast<std::size_t>(outliers)));
+    reply.Add("RotationRmsDeg", FormatShortest(hand_eye.rotation_rms_deg));
+    reply.Add("TranslationRmsMm", FormatShortest(hand_eye.translation_rms_mm));
+    reply.Add("RotationResidualsDeg", NumberList(hand_eye.rotation_residual_deg));
+    reply.Add("TranslationResidualsMm", NumberList(hand_eye.translation_residual_mm));
+    reply.Add("Outliers", NumberList(flags));
+    reply.Add("RotationRangeDeg", FormatShortest(hand_eye.rotation_range_deg));
+    reply.Add("AxisSpreadDeg", FormatShortest(hand_eye.axis_spread_deg));
+    reply.Add("Refined", Bool(hand_eye.refined));
+    message << "hand-eye: " << *result.transform_name << " and " << *result.second_transform_name
+            << ", residuals " << hand_eye.rotation_rms_deg << " deg, "
+            << hand_eye.translation_rms_mm << " mm RMS, " << outliers << " of "
+            << hand_eye.outlier.size() << " pairs outliers";
+  }
   if (spec.kind == CaptureKind::kPoints) {
     reply.Add("PointInReferenceMm", Text(result.point_in_reference_mm));
     reply.Add("PointRmsMm", FormatShortest(result.point_rms_mm));
@@ -581,6 +632,10 @@ CommandHandler::Reply CommandHandler::StopCapture() {
   if (result.transform_name) {
     reply.Add("TransformName", *result.transform_name);
     reply.Add("Matrix", FormatRowMajor(result.transform.matrix()));
+  }
+  if (result.second_transform_name) {
+    reply.Add("SecondTransformName", *result.second_transform_name);
+    reply.Add("SecondMatrix", FormatRowMajor(result.second_transform.matrix()));
   }
   if (!result.acceptable && result.transform_name) {
     message << "; POOR, cannot be accepted: " << result.quality_reason;
@@ -608,6 +663,49 @@ CommandHandler::Reply CommandHandler::AcceptCalibration(const Request& request) 
   source += request.client;
   const AcceptedCalibration accepted =
       store_.Accept(*pending_->transform_name, pending_->transform, source);
+  // Hand-eye: the second transform (TagsToMarkers). Loaded like the first unless that would
+  // close a cycle in the frame graph (the tags are then already placed through the camera):
+  // then it is written as a new version of its file only, for a config that carries the tags on
+  // the markers' frame.
+  std::optional<AcceptedCalibration> second;
+  bool second_loaded = false;
+  std::string not_loaded;
+  if (pending_->second_transform_name) {
+    const std::string& name = *pending_->second_transform_name;
+    const TransformName parsed = TransformName::Parse(name);
+    const TransformResult path = repository_.Get(parsed.from(), parsed.to(), NowSeconds());
+    const bool connected =
+        !(path.pose.status == PoseStatus::kInvalid && path.reason.rfind("no path", 0) == 0);
+    const std::filesystem::path known = store_.FileHolding(name);
+    if (!connected || !known.empty()) {
+      try {
+        second = store_.Accept(name, pending_->second_transform, source);
+        second_loaded = true;
+      } catch (const CalibrationStoreError& error) {
+        if (!connected) throw;
+        not_loaded = error.what();
+      }
+    } else {
+      not_loaded = Cat(parsed.from(), " and ", parsed.to(), " are already connected through ",
+                       accepted.name);
+    }
+    if (!second) {
+      AcceptedCalibration written;
+      written.name = name;
+      written.file = known.empty() ? accepted.file.parent_path() / Cat(name, ".json") : known;
+      TransformRepository scratch;
+      if (std::filesystem::exists(written.file)) scratch.LoadStatic(written.file);
+      scratch.SetStatic(name, pending_->second_transform);
+      scratch.SaveStatic(written.file, source);
+      int kept = 0;
+      while (std::filesystem::exists(Cat(written.file.string(), ".", std::to_string(kept + 1)))) {
+        ++kept;
+      }
+      written.version = kept + 1;
+      if (kept > 0) written.previous = Cat(written.file.string(), ".", std::to_string(kept));
+      second = written;
+    }
+  }
   pending_.reset();
   Reply reply = Reply::Ok(Cat("accepted ", accepted.name, " as version ",
                               std::to_string(accepted.version), " in ", accepted.file.string()));
@@ -615,6 +713,16 @@ CommandHandler::Reply CommandHandler::AcceptCalibration(const Request& request) 
   reply.Add("File", accepted.file.string());
   reply.Add("Version", std::to_string(accepted.version));
   reply.Add("Previous", accepted.previous.string());
+  if (second) {
+    reply.message += Cat("; ", second->name, " as version ", std::to_string(second->version),
+                         " in ", second->file.string());
+    if (!second_loaded) reply.message += Cat(" (written, not loaded: ", not_loaded, ")");
+    reply.Add("SecondTransformName", second->name);
+    reply.Add("SecondFile", second->file.string());
+    reply.Add("SecondVersion", std::to_string(second->version));
+    reply.Add("SecondPrevious", second->previous.string());
+    reply.Add("SecondLoaded", Bool(second_loaded));
+  }
   return reply;
 }
 

@@ -14,8 +14,8 @@
 //   GetStatus                                 device health (status()), recording, capture
 //   StartRecording [Transforms="A B"] [Prefix] a new sequence file (the default set otherwise)
 //   StopRecording                             File, Files, Frames, Dropped
-//   StartCapture Kind=pivot|axis|points|landmarks|surface Tool [Reference] [Poses]
-//                [Novelty=on|off] [SpacingMm]
+//   StartCapture Kind=pivot|axis|points|landmarks|surface|hand-eye Tool [Reference] [Poses]
+//                [Novelty=on|off] [SpacingMm] [CameraTool Camera]
 //                                             Reference defaults to Reference when the frame graph
 //                                             has it, else Tracker; Poses to 300/200/50/4/300
 //                                             (landmarks: how many; surface: how many points).
@@ -26,7 +26,13 @@
 //                                             every OK pose. landmarks: Tool is the marker frame
 //                                             ("Stylus", its tip must be calibrated), a landmark
 //                                             is the tip held still 1 s while the shaft pivots;
-//                                             surface: Tool is the tip frame ("StylusTip")
+//                                             surface: Tool is the tip frame ("StylusTip");
+//                                             hand-eye (Poses 30): Tool the body's marker frame
+//                                             ("Reference") in Reference ("Tracker"), CameraTool
+//                                             its tag frame ("ReferenceTags") seen by Camera
+//                                             ("CamA"); pose pairs of one instant, both OK, the
+//                                             markers moved 5 mm and turned 5 deg since the last
+//                                             pair taken (capture/calibration_capture.h)
 //   GetCaptureProgress                        Taken, Wanted, Skipped, Redundant (not novel),
 //                                             RotationSpreadDeg, PositionRmsMm, Complete;
 //                                             landmarks: Landmarks ("x y z;x y z", reference)
@@ -36,10 +42,18 @@
 //                                             pivot: TipInToolMm, RmsMm, ResidualsMm (per pose),
 //                                             ...; axis: AxisInTool, WobbleRmsDeg, ...;
 //                                             landmarks: Landmarks, LandmarkRmsMm; surface:
-//                                             Points ("x y z;..."); registration inputs are not
+//                                             Points ("x y z;..."); hand-eye: TransformName and
+//                                             Matrix (<Camera>To<Reference>), SecondTransformName
+//                                             and SecondMatrix (<CameraTool>To<Tool>),
+//                                             RotationRmsDeg, TranslationRmsMm, per pair
+//                                             RotationResidualsDeg, TranslationResidualsMm,
+//                                             Outliers (1/0); registration inputs are not
 //                                             pending (the client registers, then
 //                                             SetRegistration)
-//   AcceptCalibration                         writes the pending result as a new version
+//   AcceptCalibration                         writes the pending result as a new version;
+//                                             hand-eye: both transforms (Second* fields), the
+//                                             second written but not loaded (SecondLoaded=false)
+//                                             when loading it would close a cycle of frames
 //   SetRegistration TransformName=FromToTo Matrix="16 row-major numbers"
 //                                             sets and writes a registration (a new version)
 //   ReloadCalibration [File]                  reads the calibration file(s) again

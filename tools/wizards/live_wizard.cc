@@ -1,5 +1,6 @@
 // `ostnav-calibrate live ...`: the command line of the live wizards and what they share.
 #include "core/refused_input.h"
+#include "core/transform_name.h"
 #include "registration/point_csv.h"
 #include "registration/triangle_mesh.h"
 #include "tools/wizards/live_wizards.h"
@@ -16,7 +17,7 @@
 namespace ostnav::wizards {
 
 const char* const kLiveUsage =
-    R"(  ostnav-calibrate live pivot|axis|points|surface --server HOST:PORT --secret-file F
+    R"(  ostnav-calibrate live pivot|axis|points|surface|hand-eye --server HOST:PORT --secret-file F
                         [--tool Stylus] [--reference Reference] [--poses N] [--yes | --no]
                         [--timeout-s S] ...
       terminal wizards against a running ostnav-server: what to do next, live tool visibility, a
@@ -33,6 +34,10 @@ const char* const kLiveUsage =
       surface  the points options and --surface S.stl [--surface-points 300] [--spacing-mm 2]
                [--accept-rms-mm 1.0]   fiducials first, then the tip swept over the anatomy, ICP
                from the paired-point result with the fiducials kept (S1's combined registration)
+      hand-eye --camera ReferenceTagsToCamA [--tracker ReferenceToTracker] [--poses 30]
+               [--accept-rotation-deg 1.0] [--accept-translation-mm 3.0]   a body with markers
+               and tags moved in view of both (AX = YB): saves CamAToTracker and
+               ReferenceTagsToReference
   live exit codes: 0 accepted and saved; 1 error; 2 result not acceptable (nothing saved); 3
   rejected (nothing saved)
 )";
@@ -65,9 +70,9 @@ int WholeNumber(const std::string& option, const std::string& text, int low, int
 }  // namespace
 
 LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string* kind) {
-  static const std::set<std::string> kinds = {"pivot", "axis", "points", "surface"};
+  static const std::set<std::string> kinds = {"pivot", "axis", "points", "surface", "hand-eye"};
   if (args.empty() || kinds.count(args.front()) == 0) {
-    throw WizardUsageError("live needs a wizard: pivot, axis, points or surface");
+    throw WizardUsageError("live needs a wizard: pivot, axis, points, surface or hand-eye");
   }
   *kind = args.front();
   const std::set<std::string> common = {"--server",    "--secret-file", "--tool",
@@ -78,7 +83,8 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
       {"points", {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame"}},
       {"surface",
        {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--surface",
-        "--surface-points", "--spacing-mm"}}};
+        "--surface-points", "--spacing-mm"}},
+      {"hand-eye", {"--tracker", "--camera", "--accept-rotation-deg", "--accept-translation-mm"}}};
   const std::set<std::string> flags = *kind == "points" || *kind == "surface"
                                           ? std::set<std::string>{"--yes", "--no", "--auto-match"}
                                           : std::set<std::string>{"--yes", "--no"};
@@ -155,6 +161,30 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
       }
     }
   }
+  if (*kind == "hand-eye") {
+    options.hand_eye_camera = required("--camera");
+    if (values.count("--tracker")) options.hand_eye_tracker = values["--tracker"];
+    for (const std::string* name : {&options.hand_eye_tracker, &options.hand_eye_camera}) {
+      try {
+        TransformName::Parse(*name);
+      } catch (const TransformNameError& error) {
+        throw WizardUsageError(Cat("live hand-eye: '", *name, "': ", error.what()));
+      }
+    }
+    // The capture's visibility line shows both sides: the markers' frame and the tags' frame.
+    options.session.tool = TransformName::Parse(options.hand_eye_tracker).from();
+    options.session.reference = TransformName::Parse(options.hand_eye_camera).from();
+    for (const char* name : {"--accept-rotation-deg", "--accept-translation-mm"}) {
+      if (!values.count(name)) continue;
+      const double limit = Number(name, values[name]);
+      if (limit <= 0) throw WizardUsageError(Cat(name, " must be > 0"));
+      if (std::string(name) == "--accept-rotation-deg") {
+        options.accept_rotation_deg = limit;
+      } else {
+        options.accept_translation_mm = limit;
+      }
+    }
+  }
   return options;
 }
 
@@ -217,6 +247,7 @@ int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::o
     if (kind == "pivot") return RunPivotWizard(session, terminal, options);
     if (kind == "axis") return RunAxisWizard(session, terminal, options);
     if (kind == "points") return RunPointsWizard(session, terminal, options);
+    if (kind == "hand-eye") return RunHandEyeWizard(session, terminal, options);
     return RunSurfaceWizard(session, terminal, options);
   } catch (const WizardUsageError& error) {
     err << "ostnav-calibrate live: " << error.what() << "\nusage:\n" << kLiveUsage;

@@ -1,7 +1,7 @@
 #pragma once
-// `ostnav-calibrate live pivot|axis|points|surface`: terminal wizards that calibrate and register
-// through a running ostnav-server (its commands, server/commands/command_handler.h). Each says
-// what to do next, shows the tools' visibility and the capture's progress (only poses that add
+// `ostnav-calibrate live pivot|axis|points|surface|hand-eye`: terminal wizards that calibrate and
+// register through a running ostnav-server (its commands, server/commands/command_handler.h). Each
+// says what to do next, shows the tools' visibility and the capture's progress (only poses that add
 // information count: the server's novelty filter), shows the result and its quality against the
 // acceptance limit, and asks accept/reject. On accept the server saves a new version
 // (AcceptCalibration for pivot and axis, SetRegistration for points and surface); on reject, or
@@ -14,6 +14,9 @@
 //   surface  the same fiducials, then tip points swept over the anatomy and ICP onto its mesh
 //            from the paired-point result, with the fiducials kept in the problem (S1's combined
 //            registration), ReferenceToImage                                  (surface_wizard.cc)
+//   hand-eye a body with markers and tags moved in view of the tracker and a camera: pose pairs
+//            (--tracker ReferenceToTracker, --camera ReferenceTagsToCamA), AX = YB, saves
+//            CamAToTracker and ReferenceTagsToReference                      (hand_eye_wizard.cc)
 //
 // Exit codes: 0 accepted and saved; 1 an error (command line, file, server unreachable or
 // refusing a command); 2 the result cannot be accepted (refused capture, poor quality, over the
@@ -54,6 +57,12 @@ struct LiveOptions {
   std::string surface_mesh;  // STL (or OBJ, PLY, VTP, VTK) in the image frame
   int surface_points = 300;
   double spacing_mm = 2.0;
+  // hand-eye: the markers' transform in the tracker and the tags' in the camera, and the limits
+  // of the residual RMS.
+  std::string hand_eye_tracker = "ReferenceToTracker";
+  std::string hand_eye_camera;
+  std::optional<double> accept_rotation_deg;
+  std::optional<double> accept_translation_mm;
 };
 
 // Parses the arguments after `live` (the kind first). Throws WizardUsageError.
@@ -73,6 +82,7 @@ int RunPivotWizard(WizardSession& session, WizardTerminal& terminal, const LiveO
 int RunAxisWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 int RunPointsWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 int RunSurfaceWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
+int RunHandEyeWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 
 // The last step every wizard shares: a result that is not acceptable is said so (why) and
 // nothing is saved (kNotAcceptable); otherwise the user is asked, and `save` runs only on yes

@@ -1,0 +1,244 @@
+// The hand-eye capture (Kind="hand-eye") through the command handler: a body with markers
+// (ReferenceToTracker, 60 Hz) and tags (ReferenceTagsToCamA, 15 Hz, sampled between the
+// tracker's samples) moved by a head-like motion, with seeded noise, feeding a transform
+// repository and a FrameBus as the tracking server does. The capture pairs each camera sample
+// with the tracker interpolated at its time, keeps only novel pairs where both are OK, solves
+// AX = YB near the truth, writes both transforms of every pair to its sequence file, and on
+// accept saves CamAToTracker (loaded) and ReferenceTagsToReference (written; not loaded, since
+// the camera already places the tags) as new versions. Without accept nothing is written.
+#include "server/capture/calibration_capture.h"
+
+#include "core/clock.h"
+#include "core/rigid_transform.h"
+#include "core/sequence_file.h"
+#include "core/transform_repository.h"
+#include "server/calibration_store.h"
+#include "server/commands/command_handler.h"
+#include "server/frame_bus.h"
+#include "sim/motion.h"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace ostnav::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kSecret = "hand-eye test secret";
+
+// The truth: where the camera is in the tracker's frame, and where the tags sit on the markers.
+const Rigid3 kCamToTracker =
+    FromRotationVector(Eigen::Vector3d(-0.08, 2.75, 0.42), Eigen::Vector3d(-250, -200, -300));
+const Rigid3 kTagsToMarkers =
+    FromRotationVector(Eigen::Vector3d(0.3, -0.2, 0.1), Eigen::Vector3d(20, -15, 40));
+
+double AngleDeg(const Rigid3& a, const Rigid3& b) {
+  return RotationAngleBetween(a.linear(), b.linear()) * 180 / M_PI;
+}
+
+class HandEyeCaptureTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           ("ostnav_hand_eye_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    repository_.DeclareLive("ReferenceToTracker", 1.0);
+    repository_.DeclareLive("ReferenceTagsToCamA", 1.0);
+    store_ = std::make_unique<CalibrationStore>(repository_, std::vector<fs::path>{},
+                                                dir_ / "calibrations");
+    CommandHandlerOptions options;
+    options.control_secret = kSecret;
+    options.captures_folder = dir_ / "captures";
+    handler_ = std::make_unique<CommandHandler>(bus_, repository_, nullptr, *store_, options);
+    time_s_ = NowSeconds();
+  }
+  void TearDown() override {
+    handler_.reset();
+    fs::remove_all(dir_);
+  }
+
+  CommandReply Command(const std::string& xml) {
+    return ParseCommandReply(handler_->HandleText(xml, std::string(kSecret), "test"));
+  }
+
+  // `seconds` of the body moving (head-like, 20 mm and 12 degrees RMS) 0.9 m in front of the
+  // tracker: the tracker's sample every 1/60 s, the camera's every fourth, 7 ms after it (so the
+  // pair waits for the next tracker sample). Tracker noise 0.1 mm; the camera's below.
+  // The camera misses the tags while `camera_hidden`.
+  void Drive(double seconds, unsigned seed, bool camera_hidden = false) {
+    std::mt19937 random(seed);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    auto noisy = [&](double rotation_rad, double translation_mm) {
+      return FromRotationVector(
+          rotation_rad * Eigen::Vector3d(noise(random), noise(random), noise(random)),
+          translation_mm * Eigen::Vector3d(noise(random), noise(random), noise(random)));
+    };
+    const auto body = sim::MakeHeadLike(
+        FromRotationVector(Eigen::Vector3d(0, -1.5708, 0), Eigen::Vector3d(-40, -60, -900)), 40.0,
+        15.0, seed);
+    const int steps = static_cast<int>(seconds * 60);
+    for (int i = 0; i < steps; ++i) {
+      time_s_ += 1.0 / 60;
+      const double t = time_s_ - start_s_;
+      repository_.UpdateLive(
+          "ReferenceToTracker",
+          TimedPose{noisy(1e-4, 0.1) * body->ToolToTracker(t), PoseStatus::kOk, time_s_, {}});
+      Publish(time_s_);
+      if (i % 4 == 0) {
+        const double tc = time_s_ + 0.007;
+        const Rigid3 tags_to_camera =
+            kCamToTracker.inverse() * body->ToolToTracker(tc - start_s_) * kTagsToMarkers;
+        repository_.UpdateLive("ReferenceTagsToCamA",
+                               TimedPose{noisy(1.7e-3, 0.3) * tags_to_camera,
+                                         camera_hidden ? PoseStatus::kMissing : PoseStatus::kOk,
+                                         tc,
+                                         {}});
+        Publish(tc);
+      }
+    }
+  }
+
+  void Publish(double time_s) {
+    PublishedFrame frame;
+    frame.sequence = ++sequence_;
+    frame.time_s = time_s;
+    frame.trigger = "test";
+    bus_.Publish(frame);
+  }
+
+  static std::string StartXml(int poses) {
+    return "<Command Name=\"StartCapture\" Kind=\"hand-eye\" Tool=\"Reference\" "
+           "Reference=\"Tracker\" CameraTool=\"ReferenceTags\" Camera=\"CamA\" Poses=\"" +
+           std::to_string(poses) + "\"/>";
+  }
+
+  fs::path dir_;
+  TransformRepository repository_;
+  FrameBus bus_;
+  std::unique_ptr<CalibrationStore> store_;
+  std::unique_ptr<CommandHandler> handler_;
+  double start_s_ = NowSeconds();
+  double time_s_ = 0;
+  std::uint64_t sequence_ = 0;
+};
+
+TEST_F(HandEyeCaptureTest, PairsSolveNearTheTruthAndAcceptSavesBothAsNewVersions) {
+  const CommandReply start = Command(StartXml(30));
+  ASSERT_TRUE(start.result) << start.message;
+  EXPECT_EQ(start.Field("Kind"), "hand-eye");
+  EXPECT_NE(start.Field("SequenceFile").find("HandEyeCapture_Reference_"), std::string::npos);
+  Drive(40.0, 3);
+  const CommandReply progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
+  ASSERT_TRUE(progress.result);
+  EXPECT_EQ(progress.Field("Complete"), "true") << progress.message;
+  EXPECT_NE(progress.Field("Redundant"), "0");  // the novelty filter at work
+
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  EXPECT_EQ(stop.Field("Taken"), "30");
+  EXPECT_EQ(stop.Field("TransformName"), "CamAToTracker");
+  EXPECT_EQ(stop.Field("SecondTransformName"), "ReferenceTagsToReference");
+  EXPECT_EQ(stop.Field("Acceptable"), "true") << stop.Field("QualityReason");
+  const Rigid3 cam_to_tracker = FromMatrix(ParseRowMajor(stop.Field("Matrix")));
+  const Rigid3 tags_to_markers = FromMatrix(ParseRowMajor(stop.Field("SecondMatrix")));
+  EXPECT_LT((cam_to_tracker.translation() - kCamToTracker.translation()).norm(), 2.0);
+  EXPECT_LT(AngleDeg(cam_to_tracker, kCamToTracker), 0.3);
+  EXPECT_LT((tags_to_markers.translation() - kTagsToMarkers.translation()).norm(), 1.5);
+  EXPECT_LT(AngleDeg(tags_to_markers, kTagsToMarkers), 0.3);
+  EXPECT_LT(std::stod(stop.Field("TranslationRmsMm")), 2.0);
+  EXPECT_LT(std::stod(stop.Field("RotationRmsDeg")), 0.5);
+  std::istringstream residuals(stop.Field("TranslationResidualsMm"));
+  int count = 0;
+  for (double value; residuals >> value;) ++count;
+  EXPECT_EQ(count, 30);
+  std::cout << "[ measured ] hand-eye CamAToTracker error "
+            << (cam_to_tracker.translation() - kCamToTracker.translation()).norm() << " mm, "
+            << AngleDeg(cam_to_tracker, kCamToTracker) << " deg\n";
+
+  // The sequence file has both sides of every pair.
+  const Sequence sequence = ReadSequenceFile(stop.Field("SequenceFile"));
+  int ok_pairs = 0;
+  for (const SequenceFrame& frame : sequence.frames) {
+    ASSERT_EQ(frame.transforms.size(), 2u);
+    EXPECT_EQ(frame.transforms[0].name, "ReferenceToTracker");
+    EXPECT_EQ(frame.transforms[1].name, "ReferenceTagsToCamA");
+    ok_pairs += frame.transforms[0].status == PoseStatus::kOk &&
+                frame.transforms[1].status == PoseStatus::kOk;
+  }
+  EXPECT_EQ(ok_pairs, 30);
+
+  const CommandReply accepted = Command(R"(<Command Name="AcceptCalibration"/>)");
+  ASSERT_TRUE(accepted.result) << accepted.message;
+  EXPECT_EQ(accepted.Field("TransformName"), "CamAToTracker");
+  EXPECT_EQ(accepted.Field("Version"), "1");
+  EXPECT_EQ(accepted.Field("SecondTransformName"), "ReferenceTagsToReference");
+  EXPECT_EQ(accepted.Field("SecondLoaded"), "false");
+  EXPECT_TRUE(fs::exists(dir_ / "calibrations" / "CamAToTracker.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "calibrations" / "ReferenceTagsToReference.json"));
+  // CamAToTracker is in force: the tags are placed in the tracker's frame through the camera.
+  EXPECT_TRUE(repository_.Get("CamA", "Tracker", time_s_).ok());
+
+  // A second run and accept: version 2 of both, the first kept.
+  ASSERT_TRUE(Command(StartXml(30)).result);
+  Drive(40.0, 5);
+  ASSERT_TRUE(Command(R"(<Command Name="StopCapture"/>)").result);
+  const CommandReply again = Command(R"(<Command Name="AcceptCalibration"/>)");
+  ASSERT_TRUE(again.result) << again.message;
+  EXPECT_EQ(again.Field("Version"), "2");
+  EXPECT_EQ(again.Field("SecondVersion"), "2");
+  EXPECT_TRUE(fs::exists(again.Field("SecondPrevious")));
+}
+
+TEST_F(HandEyeCaptureTest, PairsNeedBothSidesOkAndNothingIsWrittenWithoutAccept) {
+  ASSERT_TRUE(Command(StartXml(30)).result);
+  Drive(5.0, 7, /*camera_hidden=*/true);
+  const CommandReply progress = Command(R"(<Command Name="GetCaptureProgress"/>)");
+  EXPECT_EQ(progress.Field("Taken"), "0");
+  EXPECT_NE(progress.Field("Skipped"), "0");
+  Drive(40.0, 8);
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  EXPECT_EQ(stop.Field("Taken"), "30");
+  // Not accepted: a new capture discards it, and no calibration file exists.
+  ASSERT_TRUE(Command(StartXml(30)).result);
+  ASSERT_TRUE(Command(R"(<Command Name="StopCapture"/>)").result == false);  // too few pairs
+  EXPECT_FALSE(Command(R"(<Command Name="AcceptCalibration"/>)").result);
+  EXPECT_FALSE(fs::exists(dir_ / "calibrations"));
+}
+
+TEST_F(HandEyeCaptureTest, BadHandEyeRequestsAreRefused) {
+  const CommandReply no_camera = Command(
+      R"(<Command Name="StartCapture" Kind="hand-eye" Tool="Reference" Reference="Tracker"/>)");
+  EXPECT_FALSE(no_camera.result);
+  EXPECT_NE(no_camera.message.find("CameraTool"), std::string::npos) << no_camera.message;
+  const CommandReply unknown = Command(
+      R"(<Command Name="StartCapture" Kind="hand-eye" Tool="Reference" Reference="Tracker" CameraTool="StylusTags" Camera="CamA"/>)");
+  EXPECT_FALSE(unknown.result);
+  EXPECT_NE(unknown.message.find("StylusTags"), std::string::npos) << unknown.message;
+  EXPECT_FALSE(handler_->capture_running());
+}
+
+TEST(HandEyeCaptureKind, NamesRoundTrip) {
+  EXPECT_STREQ(ToString(CaptureKind::kHandEye), "hand-eye");
+  EXPECT_EQ(CaptureKindFromString("hand-eye"), CaptureKind::kHandEye);
+  CaptureSpec spec;
+  spec.kind = CaptureKind::kHandEye;
+  spec.tool = "Reference";
+  spec.reference = "Tracker";
+  spec.camera_tool = "";
+  spec.camera_frame = "CamA";
+  EXPECT_THROW(CalibrationCapture(spec, nullptr), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ostnav::server
