@@ -113,9 +113,9 @@ std::string ScenarioJson() {
   return text;
 }
 
-// The cameras stream at 10 Hz, but their nominal rate here is 4 Hz: their poses' validity window
-// (two periods plus 50 ms) is 550 ms, not 250 ms, so that on a loaded 2-core machine (CI
-// building beside the test: renders of 50 ms, frames skipped) a late frame is not a MISSING.
+// The cameras stream at 10 Hz; their poses' validity window is set to 550 ms (validity_s), not
+// the default 250 ms, so that on a loaded 2-core machine (CI building beside the test: renders
+// of 50 ms, frames skipped) a late frame is not a MISSING.
 std::string CameraJson(const std::string& name, int port) {
   const fs::path calibrations = kSourceDir / "configs/calibrations";
   return R"({"name": ")" + name + R"(", "type": "camera", "camera": {
@@ -127,7 +127,7 @@ std::string CameraJson(const std::string& name, int port) {
          (kSourceDir / "configs/sim/demo-reference-tags.json").string() + R"("],
       "source": {"type": "igtl", "host": "127.0.0.1", "port": )" +
          std::to_string(port) + R"(, "device_name": ")" + name + R"("},
-      "frame_rate_hz": 4,
+      "frame_rate_hz": 10, "validity_s": 0.55,
       "detector": {"family": "tag36h11", "decimate": 2, "sigma": 0, "refine_edges": true},
       "pixel_noise_px": 0.25,
       "roi": {"enabled": true, "full_frame_every": 10, "margin_px": 40}}})";
