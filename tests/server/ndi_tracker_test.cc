@@ -390,25 +390,36 @@ TEST(NdiTracker, RefusesAToolWhoseJsonGeometryCannotBeRead) {
   }
 }
 
-TEST(FrameClock, FiltersReceiveJitterOntoTheFrameLine) {
-  // Frames 3 counts (50 ms) apart, received 4 ms late on average with +-3 ms of jitter.
+TEST(FrameClock, DatesFramesByTheirEarliestArrivalNotTheMeanOne) {
+  // A Vicra measures at 20 Hz (frame counter 3 counts per frame at 60 Hz); the driver polls at
+  // 24 Hz, so a frame waits 0-41.7 ms for the poll that fetches it, then 4 ms of transfer, then
+  // 0-2 ms of scheduling. The least-squares line alone would date frames about 21 ms late.
   FrameClock clock;
-  const double jitter[] = {0.003, -0.002, 0.001, -0.003, 0.002, 0.0, -0.001, 0.003, -0.002, 0.001};
-  double worst_raw = 0, worst_filtered = 0;
-  for (int k = 0; k < 60; ++k) {
+  const double poll_period_s = 1.0 / 24.0, phase_s = 0.003;
+  double worst_early = 0, worst_late = 0, mean_raw_delay = 0;
+  int counted = 0;
+  for (int k = 0; k < 400; ++k) {
     const double true_s = 10.0 + 0.05 * k;
-    const double receive_s = true_s + 0.004 + jitter[k % 10];
+    const double poll_s = phase_s + poll_period_s * std::ceil((true_s - phase_s) / poll_period_s);
+    const double receive_s = poll_s + 0.004 + 0.002 * ((k * 7) % 10) / 10.0;
     const double filtered_s = clock.Add(static_cast<std::uint32_t>(1000 + 3 * k), receive_s);
-    if (k >= 20) {
-      worst_raw = std::max(worst_raw, std::abs(receive_s - true_s - 0.004));
-      worst_filtered = std::max(worst_filtered, std::abs(filtered_s - true_s - 0.004));
+    EXPECT_LE(filtered_s, receive_s + 1e-9) << "a frame dated after it arrived, frame " << k;
+    if (k >= static_cast<int>(FrameClock::kWindow)) {
+      const double error_s = filtered_s - (true_s + 0.004);  // the transfer cannot be seen
+      worst_early = std::min(worst_early, error_s);
+      worst_late = std::max(worst_late, error_s);
+      mean_raw_delay += receive_s - true_s;
+      ++counted;
     }
   }
-  EXPECT_NEAR(worst_raw, 0.003, 1e-9);
-  EXPECT_LT(worst_filtered, 0.0015);
+  mean_raw_delay /= counted;
+  EXPECT_GT(mean_raw_delay, 0.020);  // what the mean line would be off by
+  // The phase left: the best of the 5 poll phases in a window is within 8.3 ms of no wait.
+  EXPECT_GT(worst_early, -0.0005);
+  EXPECT_LT(worst_late, 0.0085);
   EXPECT_EQ(clock.size(), FrameClock::kWindow);
   // The device was reset: the frame number goes back and the fit starts again.
-  EXPECT_DOUBLE_EQ(clock.Add(0, 20.0), 20.0);
+  EXPECT_DOUBLE_EQ(clock.Add(0, 40.0), 40.0);
   EXPECT_EQ(clock.size(), 1u);
 }
 
