@@ -1,11 +1,15 @@
 // Reading and writing a real PLUS recording (TransformInterpolationTest.igs.mha: 500 frames, two
 // transforms, free text, zlib-compressed pixels), in memory. Reports ns_per_frame.
+// And what a recorder's periodic flush costs as the recording grows (BM_RecorderFlush).
 #include "core/atomic_file.h"
 #include "core/logging.h"
 #include "core/sequence_file.h"
 
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <memory>
 #include <string>
 
 namespace {
@@ -48,6 +52,61 @@ void BM_FormatSequence(benchmark::State& state) {
   ReportPerFrame(state, sequence.frames.size());
 }
 BENCHMARK(BM_FormatSequence)->Arg(0)->Arg(1)->ArgName("compress");
+
+// A frame as the server's recorder writes it: two transforms with their statuses.
+ostnav::SequenceFrame RecordedFrame(std::size_t i) {
+  ostnav::SequenceFrame frame;
+  frame.timestamp_s = 1000.0 + 0.0025 * static_cast<double>(i);
+  frame.frame_number = static_cast<std::int64_t>(i);
+  for (const char* name : {"StylusTipToReference", "ReferenceToTracker"}) {
+    ostnav::SequenceTransform t;
+    t.name = name;
+    t.matrix << 0.36, 0.48, -0.8, 12.5 + 1e-3 * static_cast<double>(i), -0.8, 0.6, 0, -41.25, 0.48,
+        0.64, 0.6, -1503.125, 0, 0, 0, 1;
+    t.status = ostnav::PoseStatus::kOk;
+    frame.transforms.push_back(t);
+  }
+  return frame;
+}
+
+// One periodic flush of a recording that already holds `frames` frames: 200 new frames (0.5 s at
+// 400 Hz), appended and flushed to a file in the temporary folder (synced to disk, as every
+// flush is). The writer is rebuilt outside the timing whenever the recording has grown by 5 %,
+// so the size stays near `frames`. Arg: frames already in the file.
+void BM_RecorderFlush(benchmark::State& state) {
+  const std::size_t frames = static_cast<std::size_t>(state.range(0));
+  constexpr std::size_t kNewFrames = 200;
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("ostnav_flush_bench_" + std::to_string(::getpid()) + ".mha");
+  std::unique_ptr<ostnav::SequenceWriter> writer;
+  const auto start_recording = [&] {
+    writer = std::make_unique<ostnav::SequenceWriter>(path, ostnav::Sequence{});
+    for (std::size_t i = 0; i < frames; ++i) writer->Append(RecordedFrame(i));
+    writer->Flush();
+  };
+  start_recording();
+  for (auto _ : state) {
+    if (writer->frame_count() > frames + frames / 20) {
+      state.PauseTiming();
+      start_recording();
+      state.ResumeTiming();
+    }
+    for (std::size_t i = 0; i < kNewFrames; ++i) {
+      writer->Append(RecordedFrame(writer->frame_count()));
+    }
+    writer->Flush();
+  }
+  writer.reset();
+  std::filesystem::remove(path);
+  state.counters["file_MB"] =
+      static_cast<double>(frames) *
+      static_cast<double>(ostnav::FormatFrameFields(RecordedFrame(0), 0).size()) / 1e6;
+}
+BENCHMARK(BM_RecorderFlush)
+    ->Arg(1000)
+    ->Arg(100000)
+    ->ArgName("frames")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -3,13 +3,16 @@
 #include "core/atomic_file.h"
 #include "core/logging.h"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <functional>
+#include <cstring>
 #include <map>
 #include <unordered_map>
 #include <unordered_set>
@@ -686,13 +689,24 @@ void AppendFrameFields(std::string& out, const SequenceFrame& frame, std::size_t
   }
 }
 
-// The header, the frame lines (`append_frames` appends them, about `frame_text_size` bytes),
-// ElementDataFile, the pixel bytes.
-std::string AssembleFile(const Sequence& header, std::size_t frame_count,
-                         const std::vector<std::uint8_t>& pixel_bytes,
-                         const SequenceWriteOptions& options, std::size_t frame_text_size,
-                         const std::function<void(std::string&)>& append_frames) {
-  const SequencePixels& pixels = header.pixels;
+// How the counts that grow with a recording (DimSize's frame count, CompressedDataSize) are
+// written: as IGSIO writes a finished file (the value, then 14 spaces), or in a field of fixed
+// width that any count fits, so that an appending writer can rewrite them in place.
+enum class CountPadding { kIgsio, kFixedWidth };
+constexpr std::size_t kFixedCountWidth = 20;  // the digits of the largest std::uint64_t
+
+std::string CountValue(std::uint64_t count, CountPadding padding) {
+  std::string value = std::to_string(count);
+  if (padding == CountPadding::kIgsio) return value.append(kValuePadding);
+  value.resize(kFixedCountWidth, ' ');
+  return value;
+}
+
+// The pixel block of `frame_count` frames as the file holds it (zlib-compressed if asked).
+// Throws SequenceFileError if the bytes do not fit the geometry.
+std::vector<std::uint8_t> PixelBlock(const SequencePixels& pixels, std::size_t frame_count,
+                                     const std::vector<std::uint8_t>& pixel_bytes,
+                                     const SequenceWriteOptions& options) {
   CheckGeometry(pixels);
   const std::optional<std::uint64_t> expected = PixelBlockSize(pixels, frame_count);
   if (!expected || *expected != pixel_bytes.size()) {
@@ -702,24 +716,39 @@ std::string AssembleFile(const Sequence& header, std::size_t frame_count,
               " channels of " + pixels.element_type + " need " +
               (expected ? std::to_string(*expected) : std::string("too many")));
   }
-  std::vector<std::uint8_t> compressed;
-  if (options.compress) compressed = Deflate(pixel_bytes);
-  const std::vector<std::uint8_t>& block = options.compress ? compressed : pixel_bytes;
+  return options.compress ? Deflate(pixel_bytes) : pixel_bytes;
+}
 
+// Where the counts stand in a header, for rewriting them in place.
+struct CountOffsets {
+  std::size_t frame_count = 0;      // DimSize's third number
+  std::size_t compressed_size = 0;  // CompressedDataSize's value; 0: not compressed
+};
+
+// The header lines before the frame lines, in PLUS's order.
+// compressed_size: of the zlib stream, when the pixel block is compressed.
+std::string FormatHeader(const Sequence& header, std::size_t frame_count, bool compressed,
+                         std::size_t compressed_size, CountPadding padding,
+                         CountOffsets* offsets = nullptr) {
+  const SequencePixels& pixels = header.pixels;
   std::string out;
-  out.reserve(4096 + frame_text_size + block.size());
   AppendLine(out, "ObjectType", "Image");
   AppendLine(out, "NDims", "3");
   AppendLine(out, "BinaryData", "True");
   AppendLine(out, "BinaryDataByteOrderMSB", pixels.byte_order_msb ? "True" : "False");
-  AppendLine(out, "CompressedData", options.compress ? "True" : "False");
-  if (options.compress) {
-    AppendLine(out, "CompressedDataSize",
-               std::to_string(block.size()) + std::string(kValuePadding));
+  AppendLine(out, "CompressedData", compressed ? "True" : "False");
+  CountOffsets where;
+  if (compressed) {
+    where.compressed_size = out.size() + std::strlen("CompressedDataSize = ");
+    AppendLine(out, "CompressedDataSize", CountValue(compressed_size, padding));
   }
-  AppendLine(out, "DimSize",
-             std::to_string(pixels.width) + " " + std::to_string(pixels.height) + " " +
-                 std::to_string(frame_count) + std::string(kValuePadding));
+  std::string dim_size = std::to_string(pixels.width);
+  dim_size += ' ';
+  dim_size += std::to_string(pixels.height);
+  dim_size += ' ';
+  where.frame_count = out.size() + std::strlen("DimSize = ") + dim_size.size();
+  dim_size += CountValue(frame_count, padding);
+  AppendLine(out, "DimSize", dim_size);
   AppendLine(out, "Kinds", kKinds);
   AppendLine(out, "ElementNumberOfChannels", std::to_string(pixels.channels));
   AppendLine(out, "ElementType", pixels.element_type);
@@ -731,10 +760,30 @@ std::string AssembleFile(const Sequence& header, std::size_t frame_count,
     CheckValue(field.name, field.value);
     AppendLine(out, field.name, field.value);
   }
-  append_frames(out);
-  AppendLine(out, "ElementDataFile", "LOCAL");
-  out.append(block.begin(), block.end());
+  if (offsets != nullptr) *offsets = where;
   return out;
+}
+
+// What follows the frame lines: the last header line, then the pixel bytes.
+constexpr std::string_view kDataFileLine = "ElementDataFile = LOCAL\n";
+
+void AppendPixelBlock(std::string& out, const std::vector<std::uint8_t>& block) {
+  out += kDataFileLine;
+  out.append(block.begin(), block.end());
+}
+
+// Writes all of `bytes` at `offset`; throws SequenceFileError naming the file.
+void WriteAt(int fd, std::string_view bytes, std::size_t offset,
+             const std::filesystem::path& path) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::pwrite(fd, bytes.data(), bytes.size(), static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      throw SequenceFileError(path.string() + ": cannot write: " + std::strerror(errno));
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+    offset += static_cast<std::size_t>(n);
+  }
 }
 
 }  // namespace
@@ -794,14 +843,17 @@ std::string FormatFrameFields(const SequenceFrame& frame, std::size_t frame_inde
 }
 
 std::string FormatSequence(const Sequence& sequence, const SequenceWriteOptions& options) {
+  const std::vector<std::uint8_t> block =
+      PixelBlock(sequence.pixels, sequence.frames.size(), sequence.pixels.bytes, options);
+  std::string out = FormatHeader(sequence, sequence.frames.size(), options.compress, block.size(),
+                                 CountPadding::kIgsio);
   // A tracked frame with two transforms takes about 700 bytes of text.
-  const std::size_t frame_text_size = sequence.frames.size() * 768;
-  return AssembleFile(sequence, sequence.frames.size(), sequence.pixels.bytes, options,
-                      frame_text_size, [&](std::string& out) {
-                        for (std::size_t i = 0; i < sequence.frames.size(); ++i) {
-                          AppendFrameFields(out, sequence.frames[i], i);
-                        }
-                      });
+  out.reserve(out.size() + sequence.frames.size() * 768 + kDataFileLine.size() + block.size());
+  for (std::size_t i = 0; i < sequence.frames.size(); ++i) {
+    AppendFrameFields(out, sequence.frames[i], i);
+  }
+  AppendPixelBlock(out, block);
+  return out;
 }
 
 void WriteSequenceFile(const std::filesystem::path& path, const Sequence& sequence,
@@ -821,6 +873,7 @@ SequenceWriter::SequenceWriter(std::filesystem::path path, const Sequence& heade
   header_.pixels = header.pixels;
   header_.pixels.bytes.clear();
   CheckGeometry(header_.pixels);
+  FormatHeader(header_, 0, false, 0, CountPadding::kFixedWidth);  // checks the header fields
   const std::optional<std::uint64_t> frame_size = PixelBlockSize(header_.pixels, 1);
   const std::optional<std::uint64_t> total = PixelBlockSize(header_.pixels, header.frames.size());
   if (!frame_size || !total || header.pixels.bytes.size() != *total) {
@@ -833,6 +886,36 @@ SequenceWriter::SequenceWriter(std::filesystem::path path, const Sequence& heade
   }
 }
 
+SequenceWriter::~SequenceWriter() {
+  if (file_.fd >= 0) ::close(file_.fd);
+}
+
+SequenceWriter::SequenceWriter(SequenceWriter&& other) noexcept
+    : path_(std::move(other.path_)),
+      options_(other.options_),
+      header_(std::move(other.header_)),
+      unflushed_lines_(std::move(other.unflushed_lines_)),
+      pixels_(std::move(other.pixels_)),
+      frame_count_(other.frame_count_),
+      file_(other.file_) {
+  other.file_ = OnDisk{};
+}
+
+SequenceWriter& SequenceWriter::operator=(SequenceWriter&& other) noexcept {
+  if (this != &other) {
+    if (file_.fd >= 0) ::close(file_.fd);
+    path_ = std::move(other.path_);
+    options_ = other.options_;
+    header_ = std::move(other.header_);
+    unflushed_lines_ = std::move(other.unflushed_lines_);
+    pixels_ = std::move(other.pixels_);
+    frame_count_ = other.frame_count_;
+    file_ = other.file_;
+    other.file_ = OnDisk{};
+  }
+  return *this;
+}
+
 void SequenceWriter::Append(const SequenceFrame& frame,
                             const std::vector<std::uint8_t>& frame_pixels) {
   const std::optional<std::uint64_t> frame_size = PixelBlockSize(header_.pixels, 1);
@@ -841,20 +924,59 @@ void SequenceWriter::Append(const SequenceFrame& frame,
               std::to_string(frame_pixels.size()) + " pixel bytes, expected " +
               (frame_size ? std::to_string(*frame_size) : std::string("too many")));
   }
-  frame_lines_ += FormatFrameFields(frame, frame_count_);  // throws before appending a bad frame
+  unflushed_lines_ += FormatFrameFields(frame, frame_count_);  // throws before appending a bad one
   pixels_.insert(pixels_.end(), frame_pixels.begin(), frame_pixels.end());
   ++frame_count_;
 }
 
 void SequenceWriter::Flush() const {
-  const std::string contents =
-      AssembleFile(header_, frame_count_, pixels_, options_, frame_lines_.size(),
-                   [&](std::string& out) { out.append(frame_lines_); });
-  try {
-    WriteFileAtomically(path_, contents, /*keep_previous=*/false);
-  } catch (const std::runtime_error& e) {
-    throw SequenceFileError(e.what());
+  if (file_.fd >= 0 && file_.frames == frame_count_) return;  // the file is up to date
+  const std::vector<std::uint8_t> block =
+      PixelBlock(header_.pixels, frame_count_, pixels_, options_);
+  if (file_.fd < 0) {
+    // The first flush writes the whole file atomically, then keeps it open for appending.
+    CountOffsets offsets;
+    std::string contents = FormatHeader(header_, frame_count_, options_.compress, block.size(),
+                                        CountPadding::kFixedWidth, &offsets);
+    contents += unflushed_lines_;
+    const std::size_t tail = contents.size();
+    AppendPixelBlock(contents, block);
+    try {
+      WriteFileAtomically(path_, contents, /*keep_previous=*/false);
+    } catch (const std::runtime_error& e) {
+      throw SequenceFileError(e.what());
+    }
+    const int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0) {
+      throw SequenceFileError(path_.string() +
+                              ": cannot open for appending: " + std::strerror(errno));
+    }
+    file_ = OnDisk{fd, frame_count_, tail, offsets.frame_count, offsets.compressed_size};
+    unflushed_lines_.clear();
+    return;
   }
+  // Later flushes overwrite only the tail (from the old ElementDataFile line on: the new frame
+  // lines, ElementDataFile, the pixel block), then the fixed-width counts in the header.
+  std::string tail = unflushed_lines_;
+  AppendPixelBlock(tail, block);
+  WriteAt(file_.fd, tail, file_.tail, path_);
+  if (::ftruncate(file_.fd, static_cast<off_t>(file_.tail + tail.size())) != 0) {
+    throw SequenceFileError(path_.string() +
+                            ": cannot set the file's size: " + std::strerror(errno));
+  }
+  WriteAt(file_.fd, CountValue(frame_count_, CountPadding::kFixedWidth), file_.frame_count, path_);
+  if (file_.compressed_size != 0) {
+    WriteAt(file_.fd, CountValue(block.size(), CountPadding::kFixedWidth), file_.compressed_size,
+            path_);
+  }
+  if (::fdatasync(file_.fd) != 0) {
+    throw SequenceFileError(path_.string() + ": cannot sync: " + std::strerror(errno));
+  }
+  // Only now is the file consistent with the new frames; a failure above leaves the record as it
+  // was, so the next flush writes the same tail again.
+  file_.tail += unflushed_lines_.size();
+  file_.frames = frame_count_;
+  unflushed_lines_.clear();
 }
 
 }  // namespace ostnav

@@ -125,35 +125,67 @@ std::string FormatFrameFields(const SequenceFrame& frame, std::size_t frame_inde
 // (a field name or value that would not read back the same, a pixel block of the wrong size).
 std::string FormatSequence(const Sequence& sequence, const SequenceWriteOptions& options = {});
 
-// Writes FormatSequence atomically (core/atomic_file.h) without keeping the previous version:
-// recordings are rewritten often while they grow, and a half-written file is never visible.
+// Writes FormatSequence atomically (core/atomic_file.h) without keeping the previous version: a
+// half-written file is never visible.
 void WriteSequenceFile(const std::filesystem::path& path, const Sequence& sequence,
                        const SequenceWriteOptions& options = {});
 
-// For recorders: frames are appended as they arrive and the file is rewritten on Flush(). Each
-// frame's lines are formatted once, when it is appended, so a flush only joins text and
-// (optionally) compresses the pixel block.
+// For recorders: frames are appended as they arrive and written to the file on Flush(), which
+// costs what the new frames cost, not what the whole recording does. Each frame's lines are
+// formatted once, when it is appended, and kept only until they are flushed.
+//
+// The first flush writes the whole file atomically (core/atomic_file.h). Later flushes extend it
+// in place: the frame lines, `ElementDataFile = LOCAL` and the pixel block are written from
+// where the old `ElementDataFile` line stood, then DimSize's frame count (and CompressedDataSize)
+// are rewritten in the header, where they stand in fixed-width fields (the value, then spaces
+// to 20 characters, which PLUS and our reader trim), and the file is synced. After every flush
+// the file is a complete PLUS sequence file of every frame so far; a crash between flushes loses
+// only the frames appended since the last one. (A crash within a flush, between its writes, can
+// leave a file whose DimSize disagrees with its frames; the reader refuses it with the line.)
+//
+// The pixel block follows the frame lines, so each flush writes it again (and compresses it
+// again if asked): tracking-only recordings (0 x 0 pixels, as the server and simulator write)
+// carry none, one dummy byte a frame is cheap, but images make every flush cost their size.
 class SequenceWriter {
  public:
   // `header` gives the header fields and the pixel geometry (width, height, element type,
-  // channels); its frames and pixel bytes, if any, are appended first.
+  // channels); its frames and pixel bytes, if any, are appended first. Throws SequenceFileError
+  // for a header that cannot be written.
   SequenceWriter(std::filesystem::path path, const Sequence& header,
                  SequenceWriteOptions options = {});
+  ~SequenceWriter();
+  SequenceWriter(SequenceWriter&& other) noexcept;
+  SequenceWriter& operator=(SequenceWriter&& other) noexcept;
+  SequenceWriter(const SequenceWriter&) = delete;
+  SequenceWriter& operator=(const SequenceWriter&) = delete;
 
   // `frame_pixels` must hold width * height * channels * element size bytes.
   void Append(const SequenceFrame& frame, const std::vector<std::uint8_t>& frame_pixels = {});
   std::size_t frame_count() const { return frame_count_; }
 
-  // Rewrites the file atomically with every frame appended so far.
+  // Brings the file up to date with every frame appended so far (nothing to do when it is).
+  // Throws SequenceFileError naming the file; the next Flush tries the same writes again. Const
+  // as before: it changes only the file and the writer's record of it. Like Append, one thread
+  // at a time.
   void Flush() const;
 
  private:
+  // What the file holds since the last flush, and where its growing parts stand.
+  struct OnDisk {
+    int fd = -1;                      // open for writing after the first flush
+    std::size_t frames = 0;           // frames in the file
+    std::size_t tail = 0;             // offset of the `ElementDataFile = LOCAL` line
+    std::size_t frame_count = 0;      // offset of DimSize's frame count field
+    std::size_t compressed_size = 0;  // offset of CompressedDataSize's value field; 0: none
+  };
+
   std::filesystem::path path_;
   SequenceWriteOptions options_;
-  Sequence header_;                   // header fields and pixel geometry; no frames
-  std::string frame_lines_;           // FormatFrameFields of every frame, in order
-  std::vector<std::uint8_t> pixels_;  // every frame's pixel bytes, in order
+  Sequence header_;                      // header fields and pixel geometry; no frames
+  mutable std::string unflushed_lines_;  // FormatFrameFields of the frames not yet in the file
+  std::vector<std::uint8_t> pixels_;     // every frame's pixel bytes, in order
   std::size_t frame_count_ = 0;
+  mutable OnDisk file_;
 };
 
 }  // namespace ostnav

@@ -6,7 +6,11 @@
 #include "core/logging.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <csignal>
 
 #include <cmath>
 #include <cstring>
@@ -393,8 +397,166 @@ TEST(SequenceFileWrite, SequenceWriterAppendsAndFlushesLikeWriteSequenceFile) {
   EXPECT_THROW(writer.Append(original.frames[0], {}), SequenceFileError);  // no pixel byte
   EXPECT_EQ(writer.frame_count(), 10u);
   writer.Flush();
-  EXPECT_EQ(ReadFile(path), FormatSequence(original, {true}));
+  ExpectIdentical(original, ReadSequenceFile(path));
   std::filesystem::remove_all(folder);
+}
+
+// A temporary folder removed at the end of the test.
+struct TempFolder {
+  explicit TempFolder(const std::string& name)
+      : path(std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  ~TempFolder() { std::filesystem::remove_all(path); }
+  std::filesystem::path path;
+};
+
+// The first `count` frames of `sequence` (and their pixel bytes) as a sequence of their own.
+Sequence FirstFrames(const Sequence& sequence, std::size_t count) {
+  Sequence part = sequence;
+  part.frames.resize(count);
+  const std::size_t frame_bytes = sequence.pixels.bytes.size() / sequence.frames.size();
+  part.pixels.bytes.resize(count * frame_bytes);
+  return part;
+}
+
+ino_t InodeOf(const std::filesystem::path& path) {
+  struct stat info {};
+  EXPECT_EQ(::stat(path.c_str(), &info), 0) << path;
+  return info.st_ino;
+}
+
+class SequenceWriterFlush : public testing::TestWithParam<bool> {};  // compressed or not
+
+TEST_P(SequenceWriterFlush, EveryFlushLeavesAFileOfAllFramesSoFarAndOnlyAppends) {
+  const bool compress = GetParam();
+  const TempFolder folder("ostnav_seq_append");
+  const std::filesystem::path path = folder.path / "recording.igs.mha";
+  const Sequence original = ReadSequenceFile(DataPath("SyntheticTrackerBuffer20.igs.mha"));
+  Sequence header = FirstFrames(original, 0);
+  SequenceWriter writer(path, header, {compress});
+  writer.Flush();  // as the recorder does: an empty, readable file at the start
+  EXPECT_EQ(ReadSequenceFile(path).frames.size(), 0u);
+  const ino_t inode = InodeOf(path);
+  std::string previous = ReadFile(path);
+  std::size_t flushes = 0;
+  for (std::size_t i = 0; i < original.frames.size(); ++i) {
+    writer.Append(original.frames[i], {original.pixels.bytes[i]});
+    if (i % 3 != 1 && i + 1 != original.frames.size()) continue;
+    writer.Flush();
+    ++flushes;
+    const std::string bytes = ReadFile(path);
+    ExpectIdentical(FirstFrames(original, i + 1), ParseSequence(bytes, path.string()));
+    // Appended in place: the same file, and everything before the old ElementDataFile line is
+    // as it was but for the counts, which keep their width.
+    EXPECT_EQ(InodeOf(path), inode);
+    const std::size_t old_tail = previous.find("\nElementDataFile = LOCAL\n") + 1;
+    ASSERT_GT(bytes.size(), old_tail);
+    std::size_t differing = 0;
+    for (std::size_t k = 0; k < old_tail; ++k) differing += bytes[k] != previous[k];
+    EXPECT_LE(differing, compress ? 8u : 4u) << "after frame " << i;
+    const std::size_t dim_size = bytes.find("\nDimSize = ");
+    EXPECT_EQ(bytes.find('\n', dim_size + 1) - dim_size,
+              std::strlen("\nDimSize = 1 1 ") + 20)  // the frame count in 20 characters
+        << bytes.substr(dim_size, 40);
+    previous = bytes;
+  }
+  EXPECT_EQ(flushes, 7u);
+  ExpectIdentical(original, ReadSequenceFile(path));
+  writer.Flush();  // nothing new: the file stays as it is
+  EXPECT_EQ(ReadFile(path), previous);
+}
+
+INSTANTIATE_TEST_SUITE_P(CompressedOrNot, SequenceWriterFlush, testing::Bool());
+
+// A tracking-only recording as the server writes it (no pixel bytes), flushed often: each flush
+// reads back with every frame so far, bit for bit.
+TEST(SequenceWriterAppend, TrackingOnlyRecordingReadsBackAfterEachOfManyFlushes) {
+  const TempFolder folder("ostnav_seq_tracking");
+  const std::filesystem::path path = folder.path / "tracking.igs.mha";
+  SequenceWriter writer(path, Sequence{});
+  Sequence expected;
+  for (int i = 0; i < 300; ++i) {
+    SequenceFrame frame;
+    frame.timestamp_s = 0.01 * i + 1.0 / 3.0;
+    frame.frame_number = i;
+    SequenceTransform stylus;
+    stylus.name = "StylusToTracker";
+    stylus.matrix(0, 3) = 0.1 * i;
+    stylus.matrix(2, 3) = -1500.0 + i / 7.0;
+    stylus.status = i % 11 == 0 ? PoseStatus::kMissing : PoseStatus::kOk;
+    frame.transforms.push_back(stylus);
+    writer.Append(frame);
+    expected.frames.push_back(frame);
+    if (i % 25 == 24) {
+      writer.Flush();
+      ExpectIdentical(expected, ReadSequenceFile(path));
+    }
+  }
+  EXPECT_EQ(ReadSequenceFile(path).frames.size(), 300u);
+}
+
+// A crash between flushes: the writer's process is killed with frames appended but not flushed.
+// The file holds exactly the flushed frames and reads back.
+TEST(SequenceWriterAppend, AKilledWriterLosesOnlyTheUnflushedFrames) {
+  const TempFolder folder("ostnav_seq_killed");
+  const std::filesystem::path path = folder.path / "killed.igs.mha";
+  const Sequence original = ReadSequenceFile(DataPath("SyntheticTrackerBuffer20.igs.mha"));
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // the recording process: 12 frames flushed, 5 more appended, then killed
+    SequenceWriter writer(path, FirstFrames(original, 0), {true});
+    for (std::size_t i = 0; i < 17; ++i) {
+      writer.Append(original.frames[i], {original.pixels.bytes[i]});
+      if (i == 7 || i == 11) writer.Flush();
+    }
+    ::kill(::getpid(), SIGKILL);
+    ::_exit(3);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), SIGKILL);
+  ExpectIdentical(FirstFrames(original, 12), ReadSequenceFile(path));
+}
+
+// A file cut short (a disk that filled, a copy taken mid-write) fails with a message that says
+// so, as for files written whole.
+TEST(SequenceWriterAppend, ATruncatedTailOfAnAppendedFileFailsCleanly) {
+  const TempFolder folder("ostnav_seq_cut");
+  const std::filesystem::path path = folder.path / "cut.igs.mha";
+  const Sequence original = ReadSequenceFile(DataPath("Prostate10_tracker.igs.mha"));
+  SequenceWriter writer(path, FirstFrames(original, 0));
+  for (std::size_t i = 0; i < original.frames.size(); ++i) {
+    writer.Append(original.frames[i], {original.pixels.bytes[i]});
+    if (i % 4 == 3) writer.Flush();
+  }
+  writer.Flush();
+  const std::string bytes = ReadFile(path);
+  const std::string tail = "\nElementDataFile = LOCAL\n";
+  const std::size_t data_start = bytes.find(tail) + tail.size();
+  for (std::size_t cut = 0; cut < bytes.size(); cut += 97) {
+    const std::string message = ParseError(bytes.substr(0, cut), "cut.igs.mha");
+    EXPECT_NE(message.find(cut < data_start ? "ElementDataFile" : "truncated"), std::string::npos)
+        << "cut at " << cut << ": " << message;
+  }
+  EXPECT_NE(ParseError(bytes.substr(0, bytes.size() - 1), "cut.igs.mha").find("truncated"),
+            std::string::npos);
+}
+
+TEST(SequenceWriterAppend, AMovedWriterKeepsAppendingToItsFile) {
+  const TempFolder folder("ostnav_seq_moved");
+  const std::filesystem::path path = folder.path / "moved.igs.mha";
+  const Sequence original = ReadSequenceFile(DataPath("SyntheticTrackerBuffer20.igs.mha"));
+  SequenceWriter first(path, FirstFrames(original, 3));
+  first.Flush();
+  SequenceWriter moved = std::move(first);
+  moved.Append(original.frames[3], {original.pixels.bytes[3]});
+  moved.Flush();
+  ExpectIdentical(FirstFrames(original, 4), ReadSequenceFile(path));
+  EXPECT_THROW(SequenceWriter(folder.path / "no" / "such.igs.mha", Sequence{}).Flush(),
+               SequenceFileError);
 }
 
 // ---------------------------------------------------------------------------------------------
