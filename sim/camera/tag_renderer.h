@@ -1,9 +1,10 @@
 #pragma once
 // Renders what a camera sees of AprilTags placed on rigid bodies: each tag is a flat plate with
 // the real tag bitmap (sim/camera/tag_bitmap.h) and a white margin, seen through the camera's
-// pinhole model and lens distortion, anti-aliased by supersampling every pixel, then blurred,
-// exposed, occluded and made noisy as a real sensor would. The ground truth (each tag's pose and
-// its four corners in pixels, exact to the supersampling) comes with every image.
+// pinhole model and lens distortion, anti-aliased by supersampling every pixel
+// (sim/camera/plane_renderer.h), then occluded, blurred, exposed and made noisy as a real
+// sensor would. The ground truth (each tag's pose and its four corners in pixels, exact to the
+// supersampling) comes with every image.
 //
 //   TagRenderer renderer(camera);
 //   const RenderedFrame frame = renderer.Render({body}, options);
@@ -15,13 +16,13 @@
 // square's edge): bottom-left, bottom-right, top-right, top-left of the printed bitmap.
 
 #include "core/rigid_transform.h"
+#include "sim/camera/plane_renderer.h"
 #include "sim/camera/sim_camera.h"
 #include "sim/camera/tag_bitmap.h"
 
 #include <Eigen/Core>
 
 #include <array>
-#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -40,33 +41,6 @@ struct SimTagBody {
   std::string name;  // "Reference", "Stylus"
   std::vector<SimTag> tags;
   Rigid3 body_to_camera = Rigid3::Identity();
-};
-
-// Something in front of the tags (a hand, an instrument), as a rectangle in pixels.
-struct Occluder {
-  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixel rectangle [x0, x1] x [y0, y1]
-  double reflectance = 0.35;              // 0 black .. 1 white
-};
-
-struct RenderOptions {
-  int supersampling = 4;        // samples per pixel per axis (4: 16 samples)
-  double blur_sigma_px = 0.8;   // Gaussian optical blur; 0 for none
-  double noise_sigma_grey = 2;  // Gaussian sensor noise in grey levels (of 255); 0 for none
-  double exposure = 1.0;        // multiplies the light; above 1 saturates whites
-  double black_grey = 25;       // grey level of the printed black at exposure 1
-  double white_grey = 225;      // grey level of the printed white at exposure 1
-  double background_reflectance = 0.5;
-  int white_margin_cells = 1;  // white plate around the black border, in tag cells
-  std::vector<Occluder> occluders;
-  unsigned seed = 1;  // for the noise
-};
-
-struct GrayImage {
-  int width = 0;
-  int height = 0;
-  std::vector<std::uint8_t> pixels;  // row-major, stride = width
-
-  std::uint8_t at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
 };
 
 // Ground truth of one rendered tag.
@@ -90,7 +64,7 @@ class TagRenderer {
  public:
   explicit TagRenderer(SimCamera camera, std::string family = "tag36h11");
 
-  const SimCamera& camera() const { return camera_; }
+  const SimCamera& camera() const { return plane_.camera(); }
 
   // Throws std::invalid_argument for a tag id outside the family or bad options.
   RenderedFrame Render(const std::vector<SimTagBody>& bodies, const RenderOptions& options);
@@ -101,12 +75,9 @@ class TagRenderer {
  private:
   const TagBitmap& Bitmap(int id);
 
-  SimCamera camera_;
+  PlaneRenderer plane_;  // the camera's rays; paints each tag's plate
   std::string family_;
   std::map<int, TagBitmap> bitmaps_;
-  // For every pixel centre, the undistorted normalised image coordinates (x/z, y/z) of its ray,
-  // interleaved x, y; interpolated bilinearly for the sub-pixel samples.
-  std::vector<double> normalised_rays_;
 };
 
 }  // namespace ostnav::sim
