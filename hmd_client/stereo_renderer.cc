@@ -6,7 +6,6 @@
 #include "hmd_client/uncertainty_halo.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -169,9 +168,6 @@ TextStyle Scaled(TextStyle style, double factor) {
 }  // namespace
 
 struct StereoRenderer::GlResources {
-  GLuint framebuffer = 0;
-  GLuint colour = 0;
-  GLuint depth = 0;
   GLuint empty_vertex_array = 0;  // core profile draws need a bound vertex array
   std::unique_ptr<ShaderProgram> mesh_program;
   std::unique_ptr<ShaderProgram> text_program;
@@ -182,38 +178,15 @@ struct StereoRenderer::GlResources {
   TextTexture hud;
 
   ~GlResources() {
-    if (framebuffer != 0) glDeleteFramebuffers(1, &framebuffer);
-    if (colour != 0) glDeleteTextures(1, &colour);
-    if (depth != 0) glDeleteRenderbuffers(1, &depth);
     if (empty_vertex_array != 0) glDeleteVertexArrays(1, &empty_vertex_array);
   }
 };
 
 StereoRenderer::StereoRenderer(int eye_width, int eye_height)
-    : eye_width_(eye_width), eye_height_(eye_height), gl_(std::make_unique<GlResources>()) {
-  if (eye_width <= 0 || eye_height <= 0) {
-    throw std::invalid_argument("stereo renderer: the eye's display size must be positive");
-  }
-  const int width = 2 * eye_width;
-  glGenTextures(1, &gl_->colour);
-  glBindTexture(GL_TEXTURE_2D, gl_->colour);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, eye_height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-               nullptr);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  glGenRenderbuffers(1, &gl_->depth);
-  glBindRenderbuffer(GL_RENDERBUFFER, gl_->depth);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, eye_height);
-  glGenFramebuffers(1, &gl_->framebuffer);
-  glBindFramebuffer(GL_FRAMEBUFFER, gl_->framebuffer);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl_->colour, 0);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, gl_->depth);
-  const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  if (status != GL_FRAMEBUFFER_COMPLETE) {
-    throw std::runtime_error("stereo renderer: framebuffer incomplete (status " +
-                             std::to_string(status) + ")");
-  }
+    : eye_width_(eye_width),
+      eye_height_(eye_height),
+      frame_("stereo renderer", eye_width, eye_height, /*with_depth=*/true),
+      gl_(std::make_unique<GlResources>()) {
   glGenVertexArrays(1, &gl_->empty_vertex_array);
   gl_->mesh_program =
       std::make_unique<ShaderProgram>("mesh", kMeshVertexShader, kMeshFragmentShader);
@@ -245,12 +218,6 @@ void StereoRenderer::Render(const DrawList& list, const EyePair& eyes) {
                                   std::to_string(mesh_count()));
     }
   }
-  glBindFramebuffer(GL_FRAMEBUFFER, gl_->framebuffer);
-  glDisable(GL_SCISSOR_TEST);
-  glViewport(0, 0, 2 * eye_width_, eye_height_);
-  glClearColor(0, 0, 0, 1);
-  glClearDepth(1.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   // Text keeps its size relative to the display (the styles are for 1280 pixels per eye).
   const double text_scale = eye_width_ / 1280.0;
   gl_->banner.Update(list.banner, eye_width_, Scaled(BannerStyle(), text_scale));
@@ -271,13 +238,12 @@ void StereoRenderer::Render(const DrawList& list, const EyePair& eyes) {
         label.empty() ? std::vector<std::string>{} : std::vector<std::string>{label},
         eye_width_ / 4, style);
   }
-  DrawEye(list, eyes.left, 0);
-  DrawEye(list, eyes.right, eye_width_);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame_.DrawEyes([&](EyeSide side, int x0) {
+    DrawEye(list, side == EyeSide::kLeft ? eyes.left : eyes.right, x0);
+  });
 }
 
 void StereoRenderer::DrawEye(const DrawList& list, const GlEyeMatrices& eye, int x0) {
-  glViewport(x0, 0, eye_width_, eye_height_);
   glDepthRange(0.0, 1.0);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -413,40 +379,19 @@ void StereoRenderer::DrawOverlays(const DrawList& list, int x0) {
 }
 
 cv::Mat StereoRenderer::ReadSideBySide() const {
-  const int width = 2 * eye_width_;
-  cv::Mat rgba(eye_height_, width, CV_8UC4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, eye_height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-  // OpenGL's first row is the bottom one; images start at the top.
-  cv::Mat flipped;
-  cv::flip(rgba, flipped, 0);
-  cv::Mat bgr;
-  cv::cvtColor(flipped, bgr, cv::COLOR_RGBA2BGR);
-  return bgr;
+  return frame_.ReadSideBySide();
 }
 
 void StereoRenderer::PresentToWindow(int window_width, int window_height) const {
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-  glBlitFramebuffer(0, 0, 2 * eye_width_, eye_height_, 0, 0, window_width, window_height,
-                    GL_COLOR_BUFFER_BIT, GL_LINEAR);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame_.PresentToWindow(window_width, window_height);
 }
 
 void StereoRenderer::PresentEyeToWindow(EyeSide side, int window_width, int window_height) const {
-  const int x0 = side == EyeSide::kLeft ? 0 : eye_width_;
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-  const bool same_size = window_width == eye_width_ && window_height == eye_height_;
-  glBlitFramebuffer(x0, 0, x0 + eye_width_, eye_height_, 0, 0, window_width, window_height,
-                    GL_COLOR_BUFFER_BIT, same_size ? GL_NEAREST : GL_LINEAR);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame_.PresentEyeToWindow(side, window_width, window_height);
 }
 
 unsigned StereoRenderer::colour_texture() const {
-  return gl_->colour;
+  return frame_.colour_texture();
 }
 
 void StereoRenderer::Finish() {

@@ -1,8 +1,8 @@
 #pragma once
 // The stereo renderer: draws a DrawList for the left and the right eye, side by side, into its own
-// framebuffer object (the left eye in the left half). The same path serves the screen (the
-// framebuffer is blitted to the window) and offscreen use (read back as an image), so what the
-// tests read is what the surgeon sees.
+// framebuffer object (the left eye in the left half; hmd_client/side_by_side_framebuffer.h). The
+// same path serves the screen (the framebuffer is blitted to the window) and offscreen use (read
+// back as an image), so what the tests read is what the surgeon sees.
 //
 // Pixels follow hmd_client/eye_projection.h: an image read back has its top-left pixel at row 0,
 // column 0, and pixel centres at integer coordinates, so a point the eye calibration projects to
@@ -13,6 +13,7 @@
 #include "hmd_client/draw_list.h"
 #include "hmd_client/eye_projection.h"
 #include "hmd_client/gpu_mesh.h"
+#include "hmd_client/side_by_side_framebuffer.h"
 
 #include <opencv2/core/mat.hpp>
 
@@ -69,6 +70,7 @@ class StereoRenderer {
 
   int eye_width_;
   int eye_height_;
+  SideBySideFramebuffer frame_;
   std::vector<GpuMesh> meshes_;
   std::unique_ptr<GlResources> gl_;
 };

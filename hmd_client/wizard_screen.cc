@@ -5,7 +5,6 @@
 #include "hmd_client/text_image.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <stdexcept>
@@ -83,8 +82,6 @@ TextStyle WarningStyle(double scale) {
 }  // namespace
 
 struct WizardScreenRenderer::GlResources {
-  GLuint framebuffer = 0;
-  GLuint colour = 0;
   GLuint empty_vertex_array = 0;
   GLuint text[2] = {0, 0};  // per eye: the text of the whole eye as one RGBA image
   std::vector<std::string> uploaded[2];
@@ -92,33 +89,16 @@ struct WizardScreenRenderer::GlResources {
   std::unique_ptr<ShaderProgram> program;
 
   ~GlResources() {
-    if (framebuffer != 0) glDeleteFramebuffers(1, &framebuffer);
-    if (colour != 0) glDeleteTextures(1, &colour);
     if (empty_vertex_array != 0) glDeleteVertexArrays(1, &empty_vertex_array);
     glDeleteTextures(2, text);
   }
 };
 
 WizardScreenRenderer::WizardScreenRenderer(int eye_width, int eye_height)
-    : eye_width_(eye_width), eye_height_(eye_height), gl_(std::make_unique<GlResources>()) {
-  if (eye_width <= 0 || eye_height <= 0) {
-    throw std::invalid_argument("wizard screen: the eye's display size must be positive");
-  }
-  glGenTextures(1, &gl_->colour);
-  glBindTexture(GL_TEXTURE_2D, gl_->colour);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, 2 * eye_width, eye_height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
-               nullptr);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  glGenFramebuffers(1, &gl_->framebuffer);
-  glBindFramebuffer(GL_FRAMEBUFFER, gl_->framebuffer);
-  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, gl_->colour, 0);
-  const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  if (status != GL_FRAMEBUFFER_COMPLETE) {
-    throw std::runtime_error("wizard screen: framebuffer incomplete (status " +
-                             std::to_string(status) + ")");
-  }
+    : eye_width_(eye_width),
+      eye_height_(eye_height),
+      frame_("wizard screen", eye_width, eye_height, /*with_depth=*/false),
+      gl_(std::make_unique<GlResources>()) {
   glGenVertexArrays(1, &gl_->empty_vertex_array);
   glGenTextures(2, gl_->text);
   gl_->program = std::make_unique<ShaderProgram>("wizard screen", kVertexShader, kFragmentShader);
@@ -127,19 +107,13 @@ WizardScreenRenderer::WizardScreenRenderer(int eye_width, int eye_height)
 WizardScreenRenderer::~WizardScreenRenderer() = default;
 
 void WizardScreenRenderer::Render(const WizardScreen& screen) {
-  glBindFramebuffer(GL_FRAMEBUFFER, gl_->framebuffer);
-  glDisable(GL_SCISSOR_TEST);
-  glDisable(GL_DEPTH_TEST);
-  glDisable(GL_BLEND);
-  glViewport(0, 0, 2 * eye_width_, eye_height_);
-  glClearColor(0, 0, 0, 1);
-  glClear(GL_COLOR_BUFFER_BIT);
-  DrawEye(screen.left, 0);
-  DrawEye(screen.right, 1);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame_.DrawEyes([&](EyeSide side, int x0) {
+    DrawEye(side == EyeSide::kLeft ? screen.left : screen.right, side, x0);
+  });
 }
 
-void WizardScreenRenderer::DrawEye(const WizardEyeScreen& eye, int index) {
+void WizardScreenRenderer::DrawEye(const WizardEyeScreen& eye, EyeSide side, int x0) {
+  const int index = side == EyeSide::kLeft ? 0 : 1;  // of the per-eye text textures
   // The text image of the whole eye, re-uploaded only when the text changes. A marker line
   // separates lines from warnings in the cache key.
   // The text goes to the half of the display the crosshair is not in, so it never covers it.
@@ -178,8 +152,6 @@ void WizardScreenRenderer::DrawEye(const WizardEyeScreen& eye, int index) {
     gl_->uploaded[index] = key;
     gl_->has_upload[index] = true;
   }
-  const int x0 = index * eye_width_;
-  glViewport(x0, 0, eye_width_, eye_height_);
   const ShaderProgram& program = *gl_->program;
   program.Use();
   program.Set("text", 0);
@@ -200,26 +172,11 @@ void WizardScreenRenderer::DrawEye(const WizardEyeScreen& eye, int index) {
 }
 
 cv::Mat WizardScreenRenderer::ReadSideBySide() const {
-  const int width = 2 * eye_width_;
-  cv::Mat rgba(eye_height_, width, CV_8UC4);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, eye_height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-  // OpenGL's first row is the bottom one; images start at the top.
-  cv::Mat flipped;
-  cv::flip(rgba, flipped, 0);
-  cv::Mat bgr;
-  cv::cvtColor(flipped, bgr, cv::COLOR_RGBA2BGR);
-  return bgr;
+  return frame_.ReadSideBySide();
 }
 
 void WizardScreenRenderer::PresentToWindow(int window_width, int window_height) const {
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, gl_->framebuffer);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-  glBlitFramebuffer(0, 0, 2 * eye_width_, eye_height_, 0, 0, window_width, window_height,
-                    GL_COLOR_BUFFER_BIT, GL_LINEAR);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  frame_.PresentToWindow(window_width, window_height);
 }
 
 bool SpaceKeyDown(GlWindow& window) {

@@ -1,7 +1,8 @@
 #pragma once
 // The SPAAM wizard's screen (ostnav-calibrate hmd): per eye, a crosshair at a given pixel and a
-// few lines of text (which alignment, what the tracker sees, what to do), drawn side by side like
-// the stereo renderer so the HMD shows it the same way: the left eye in the left half.
+// few lines of text (which alignment, what the tracker sees, what to do), drawn side by side into
+// the same kind of frame as the stereo renderer's (hmd_client/side_by_side_framebuffer.h), so the
+// HMD shows it the same way: the left eye in the left half.
 //
 // The crosshair is drawn analytically in the fragment shader: each pixel gets the exact area of
 // the crosshair's bars that covers it (box filter), so a crosshair at a fractional pixel has its
@@ -12,6 +13,7 @@
 // Needs a current OpenGL 3.3 core context (hmd_client/gl_window.h) for its whole life.
 
 #include "hmd_client/gl_window.h"
+#include "hmd_client/side_by_side_framebuffer.h"
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
@@ -63,10 +65,11 @@ class WizardScreenRenderer {
 
  private:
   struct GlResources;
-  void DrawEye(const WizardEyeScreen& eye, int index);
+  void DrawEye(const WizardEyeScreen& eye, EyeSide side, int x0);  // x0: its first column
 
   int eye_width_;
   int eye_height_;
+  SideBySideFramebuffer frame_;
   std::unique_ptr<GlResources> gl_;
 };
 
