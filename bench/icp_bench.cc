@@ -9,6 +9,15 @@
 // time; compare CPU): BM_IcpPointToPlaneTukey/150 8.2 ms CPU (before the bounded searches, the
 // surface cells and the adaptive gathering reach: 11.2 ms), 9.7 iterations, 0.054 deg /
 // 0.029 mm. The tree with its surface cells builds in about 120 ms CPU (before: 56 ms).
+// Measured 2026-12-13 12:40 at load 7.5-11 (interleaved with the previous build): /150 5.41 and
+// 5.87 ms (before: 6.64 and 6.30 ms), 9.03 iterations (before 9.74), 0.054 deg / 0.029 mm
+// unchanged; callgrind, the 10 cases once each: 19.2 M instructions per registration (before
+// 20.1 M) from the Anderson-accelerated coarse phase and a gathering reach of 0.3 instead of
+// 0.5 times the last move (registration/icp.cc). Of those 19.2 M: coarse phase 6.0 M, fine
+// phase 8.7 M (in the first cases, before: its first, cold pass 3.7 M, the gathering pass
+// 4.9-7.4 M, later passes 0.9-1.1 M), the final pass 2.4 M, of which about 1.5 M are the 50
+// outliers 3-20 mm off the skin (about 30 k instructions each, with or without the exact answer
+// as hint: the search ball is that wide).
 #include "registration/closest_point.h"
 #include "registration/icp.h"
 #include "tests/support/test_surfaces.h"

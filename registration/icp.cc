@@ -236,6 +236,75 @@ Rigid3 AsTransform(const Increment& increment) {
   return step;
 }
 
+// Anderson acceleration of the coarse phase (AA-ICP, Pavlov et al. 2018), with one step of
+// history. An ICP iteration is a fixed-point map G of the pose; from the last two residuals
+// f = G(x) - x it extrapolates along the direction in which the iterates keep going, by at most
+// the last change of G(x) (gamma in [-1, 0]: never backwards, never wild). The coarse phase
+// crawls linearly towards the basin of the fine phase (steps shrinking about 2-fold); this cuts
+// it by about one iteration from 10 deg / 10 mm, two from 30 deg / 30 mm (bench/icp_bench.cc).
+// Poses are 6-vectors relative to the first pose: the rotation vector times the points' RMS
+// radius (so both halves are in mm) and the displacement of the points' centroid.
+class CoarseAcceleration {
+ public:
+  // `current`: the pose the matches were found at; `plain`: the ICP update G(current).
+  Rigid3 Next(const Rigid3& current, const Rigid3& plain, const std::vector<Match>& matches) {
+    if (!started_) Start(current, matches);
+    const Vector6d x = Coordinates(current);
+    const Vector6d g = Coordinates(plain);
+    const Vector6d f = g - x;
+    Vector6d next = g;
+    if (has_history_) {
+      const Vector6d f_change = f - previous_f_;
+      const double denominator = f_change.squaredNorm();
+      if (denominator > 0) {
+        const double gamma = std::clamp(f.dot(f_change) / denominator, -1.0, 0.0);
+        next = g - gamma * (g - previous_g_);
+      }
+    }
+    previous_f_ = f;
+    previous_g_ = g;
+    has_history_ = true;
+    return Pose(next);
+  }
+
+ private:
+  void Start(const Rigid3& reference, const std::vector<Match>& matches) {
+    reference_ = reference;
+    double weight = 0, radius2 = 0;
+    for (const Match& match : matches) {
+      if (match.weight <= 0) continue;
+      center_ += match.x;
+      weight += 1;
+    }
+    center_ /= weight;  // the iteration used at least kMinPoints points
+    for (const Match& match : matches) {
+      if (match.weight > 0) radius2 += (match.x - center_).squaredNorm();
+    }
+    radius_ = std::max(std::sqrt(radius2 / weight), 1e-6);
+    started_ = true;
+  }
+  Vector6d Coordinates(const Rigid3& pose) const {
+    const Rigid3 relative = pose * reference_.inverse();
+    Vector6d x;
+    x << radius_ * ToRotationVector(relative.linear()), relative * center_ - center_;
+    return x;
+  }
+  Rigid3 Pose(const Vector6d& x) const {
+    Rigid3 relative = Rigid3::Identity();
+    relative.linear() = FromRotationVector(x.head<3>() / radius_).linear();
+    relative.translation() = center_ + x.tail<3>() - relative.linear() * center_;
+    return relative * reference_;
+  }
+
+  bool started_ = false;
+  bool has_history_ = false;
+  Rigid3 reference_ = Rigid3::Identity();
+  Eigen::Vector3d center_ = Eigen::Vector3d::Zero();  // surface frame, at the first pose
+  double radius_ = 1;
+  Vector6d previous_f_ = Vector6d::Zero();
+  Vector6d previous_g_ = Vector6d::Zero();
+};
+
 // The points in Morton (Z-order) order of their positions: neighbours on the surface are then
 // queried one after the other and find the tree's nodes still in the cache (1.6x faster for
 // queries spread over the whole head). Rigid motion keeps neighbours neighbours: sorted once.
@@ -262,14 +331,16 @@ std::vector<size_t> SpatialOrder(const std::vector<Eigen::Vector3d>& points) {
   return order;
 }
 
-// In the fine phase the points settle: each step is about a quarter of the one before (or less).
-// A point that moved by m since its previous query therefore gathers the triangles around it (a
-// ClosestPointTree::Neighbourhood) with a reach of m / 2, which then answers its next queries
-// exactly without a tree search while the later steps add up to less than that. The gathering
-// search prunes at the distance plus twice the reach, so a wider reach costs more: it is kept
-// within [kMinGatherReachMm, kMaxGatherReachMm]. A point asked for the first time, or in the coarse
-// phase (steps of millimetres), does not gather.
-constexpr double kGatherFraction = 0.5;
+// In the fine phase the points settle: each step is a quarter to a sixth of the one before. A
+// point that moved by m since its previous query therefore gathers the triangles around it (a
+// ClosestPointTree::Neighbourhood) with a reach of 0.3 m, which then answers its next queries
+// exactly without a tree search while the later steps add up to less than that (when they do
+// not, the next query searches again, still exactly). The gathering search prunes at the
+// distance plus twice the reach, so a wider reach costs more: 0.3 m needs 3 % fewer
+// instructions per registration than 0.5 m (0.25 m and 0.4 m: 2 %; bench/icp_bench.cc); it is
+// kept within [kMinGatherReachMm, kMaxGatherReachMm]. A point asked for the first time, or in
+// the coarse phase (steps of millimetres), does not gather.
+constexpr double kGatherFraction = 0.3;
 constexpr double kMinGatherReachMm = 0.02;
 constexpr double kMaxGatherReachMm = 0.25;
 
@@ -353,6 +424,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   };
   set_active(true);
   constexpr double kCoarseToleranceFactor = 10;
+  CoarseAcceleration acceleration;
 
   for (int iteration = 0; iteration < options.max_iterations && !finished; ++iteration) {
     FindMatches(points, order, surface, points_to_surface, !coarse, gate, neighbourhoods, matches);
@@ -378,7 +450,8 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
       finished = true;
       break;
     }
-    points_to_surface = AsTransform(increment) * points_to_surface;
+    const Rigid3 plain = AsTransform(increment) * points_to_surface;
+    points_to_surface = coarse ? acceleration.Next(points_to_surface, plain, matches) : plain;
     ++result.iterations;
 
     const double factor = coarse ? kCoarseToleranceFactor : 1.0;

@@ -7,7 +7,8 @@
 // Two phases, as the reference measurements on skin surfaces suggest (shared/ref/icp-measured.md):
 //  1. coarse: trimmed least squares. Correspondences farther than a gate are ignored and the
 //     farthest `trim_fraction` of the rest are dropped; the gate starts wide (20 mm) and shrinks
-//     with the inlier RMS as the registration converges.
+//     with the inlier RMS as the registration converges. Its poses are Anderson-accelerated
+//     (AA-ICP): it crawls linearly, and the extrapolation saves an iteration or two.
 //  2. fine: iteratively reweighted least squares with a robust kernel (Tukey by default) whose
 //     scale follows the residuals, which rejects outliers smoothly and reaches the noise floor.
 //     Robust kernels narrow the basin of convergence, hence only once the coarse phase converged.

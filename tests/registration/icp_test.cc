@@ -110,6 +110,24 @@ TEST(IcpTest, PointToPlaneWithTukeyReachesTheNoiseFloor) {
   }
 }
 
+// From three times farther (30 deg / 30 mm) the coarse phase needs many more iterations; its
+// Anderson acceleration must not cost robustness there: every seed still converges near the
+// noise floor (measured: 0.02-0.06 deg, 0.01-0.05 mm at the centroid, 0.02-0.10 mm RMS at the
+// points, after 8-31 iterations).
+TEST(IcpTest, ConvergesFromThirtyDegreesAndThirtyMillimetres) {
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE(seed);
+    const Case c = MakeCase(1000, 0.25, 0.05, 30, 30, seed);
+    const IcpResult result = RegisterPointsToSurface(c.measured, Head().tree, c.initial);
+    const PoseErrors errors = Errors(result, c);
+    Print("30 deg / 30 mm start", result, errors);
+    ASSERT_TRUE(result.converged) << result.message;
+    EXPECT_LT(errors.points_rms_mm, 0.15);
+    EXPECT_LT(errors.rotation_deg, 0.1);
+    EXPECT_LT(errors.centroid_mm, 0.1);
+  }
+}
+
 // Point-to-point converges only linearly (the points slide slowly along the smooth skin): it
 // needs hundreds of iterations, and is stopped at increments of 1e-4 rad and 1e-2 mm.
 // Measured: 0.35-0.45 deg, 0.65-0.85 mm RMS at the points after 180-650 iterations. Looser
