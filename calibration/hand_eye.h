@@ -9,10 +9,12 @@
 // tracker's frame and so into the same transform repository.
 //
 //   1. closed form: OpenCV's calibrateRobotWorldHandEye (Shah's Kronecker method) for AX = YB;
-//   2. Ceres refinement of both unknowns over every pose: rotation and translation residuals
-//      between the two sides, each divided by the combined noise of the two sides (the camera's
-//      translation noise taken larger along its optical axis), with a Cauchy loss to find the
-//      outliers, then a plain least-squares solve over the inliers.
+//   2. Ceres refinement of both unknowns over every pose: the rotation and translation residuals
+//      between the two sides in the camera's axes, whitened by their covariance as the data
+//      shows it (the median residuals first, then the inliers' 6x6 covariance, so radians and
+//      millimetres are weighed by their real noise and the camera's rotation-translation
+//      coupling is kept), with a Cauchy loss to find the outliers, then a plain least-squares
+//      solve over the inliers.
 //
 // HandEyeFromMotions solves the motion form AX = XB (A_ij = A_i^-1 A_j, B_ij = B_i B_j^-1) with
 // OpenCV's calibrateHandEye (Park) for TagsToMarkers alone, and CameraToTracker as the chordal
@@ -22,7 +24,9 @@
 // axis (then the translation along that axis is unobservable).
 
 #include "core/rigid_transform.h"
+#include "core/timed_pose.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,13 +38,11 @@ struct HandEyePose {
 };
 
 struct HandEyeOptions {
-  // Noise of each side's pose (1 sigma), for weighting the residuals.
-  double tracker_rotation_sigma_deg = 0.1;
-  double tracker_translation_sigma_mm = 0.25;
-  double camera_rotation_sigma_deg = 0.3;
-  double camera_lateral_sigma_mm = 0.3;  // across the camera's optical axis
-  double camera_depth_sigma_mm = 1.5;    // along it
-  double cauchy_scale = 3.0;             // of the whitened residual
+  // The refinement weighs each pose's residual by the noise the data shows (a robust estimate
+  // of the residuals' 6x6 covariance in the camera's axes), never below these floors.
+  double min_rotation_noise_deg = 1e-4;
+  double min_translation_noise_mm = 1e-4;
+  double cauchy_scale = 3.0;  // of the whitened residual
   // A pose whose whitened residual norm exceeds this (sigmas over 6 numbers) is an outlier.
   double outlier_threshold = 5.0;
   int min_poses = 6;
@@ -77,5 +79,41 @@ struct HandEyeMotionResult {
 // AX = XB from the motions between poses. Same refusals as CalibrateHandEye.
 HandEyeMotionResult HandEyeFromMotions(const std::vector<HandEyePose>& poses,
                                        const HandEyeOptions& options = {});
+
+// Temporal alignment of the two sides. Both stamp their samples on one clock, but not at the
+// same point of a measurement: the NDI driver stamps a frame when its reply arrives (filtered,
+// server/devices/ndi/frame_clock.h), on average half a poll period after the measurement
+// (21 ms for a Vicra polled at 24 Hz), a camera at exposure; real devices add latencies no one
+// states. A moving body makes every pair wrong by the motion in that offset (52 degrees/s and
+// 21 ms: a degree per pair, CameraToTracker 10 to 30 mm off). The offset is found from the data
+// without knowing X or Y: the angle between two poses of the body is the same on both sides
+// (A_i^-1 A_j = X B_i^-1 B_j X^-1), so the offset is the one at which the tracker's angles between
+// the camera's sample times agree best with the camera's.
+struct HandEyeTimeOffsetOptions {
+  double max_offset_s = 0.25;  // searched in [-max, +max]
+  double max_gap_s = 0.25;     // the tracker is interpolated only between samples this close
+  int max_partners = 40;       // each camera sample is compared with this many that follow it
+};
+
+struct HandEyeTimeOffset {
+  // The tracker's pose at t + offset_s pairs with the camera's at t.
+  double offset_s = 0;
+  double rms_deg = 0;          // RMS angle disagreement at offset_s
+  double rms_deg_at_zero = 0;  // and without the offset
+  int comparisons = 0;         // pairs of camera samples compared at offset_s
+};
+
+// markers_to_tracker: every OK tracker sample, by time; tags_to_camera: the camera samples of the
+// pairs, by time. Throws RefusedInput when fewer than 6 camera samples have the tracker around
+// them at every offset searched.
+HandEyeTimeOffset EstimateHandEyeTimeOffset(const std::vector<TimedPose>& markers_to_tracker,
+                                            const std::vector<TimedPose>& tags_to_camera,
+                                            const HandEyeTimeOffsetOptions& options = {});
+
+// The pose at time_s between the two samples (sorted by time) that bracket it: slerp of the
+// rotation, linear translation. nullopt outside the samples or between two more than max_gap_s
+// apart.
+std::optional<Rigid3> InterpolateTimedPose(const std::vector<TimedPose>& samples, double time_s,
+                                           double max_gap_s);
 
 }  // namespace ostnav::calibration

@@ -19,6 +19,9 @@ constexpr std::size_t kExtraSamples = 2000;
 // A landmark capture keeps every sample (the detector needs them all) up to this many (about 10
 // minutes at 60 Hz); beyond, the detector is still fed but the file holds no more.
 constexpr std::size_t kMaxLandmarkSamples = 36000;
+// Hand-eye: the tracker samples kept for the alignment in time (10 minutes at 60 Hz); beyond,
+// the capture stops keeping them (pairs after that are paired at their stamps).
+constexpr std::size_t kMaxTrackerHistory = 36000;
 // A surface needs at least as many points as ICP does.
 constexpr int kMinSurfacePoints = 6;
 
@@ -100,6 +103,18 @@ void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
     // A pair at the camera's sample time: the tracker interpolated there, once it has a sample
     // at or after it (until then the pair waits for a later frame).
     if (!repository_) return;
+    const TransformResult latest = repository_->Get(spec_.tool, spec_.reference, frame.time_s);
+    if (latest.ok()) {
+      std::lock_guard lock(mutex_);
+      if ((tracker_history_.empty() ||
+           tracker_history_.back().timestamp_s < latest.pose.timestamp_s) &&
+          tracker_history_.size() < kMaxTrackerHistory &&
+          (taken_ < spec_.wanted_poses || TrackerStillNeeded(latest.pose.timestamp_s))) {
+        TimedPose sample = latest.pose;
+        sample.covariance.reset();
+        tracker_history_.push_back(sample);
+      }
+    }
     const TransformResult camera =
         repository_->Get(spec_.camera_tool, spec_.camera_frame, frame.time_s);
     if (camera.pose.timestamp_s <= 0) return;  // never seen, or no path
@@ -109,13 +124,12 @@ void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
     }
     TimedPose tracker;
     if (camera.ok()) {
-      const TransformResult latest = repository_->Get(spec_.tool, spec_.reference, frame.time_s);
       if (latest.ok() && latest.pose.timestamp_s < camera.pose.timestamp_s) return;
       tracker = latest.ok()
                     ? repository_->GetAt(spec_.tool, spec_.reference, camera.pose.timestamp_s).pose
                     : latest.pose;
     } else {
-      tracker = repository_->Get(spec_.tool, spec_.reference, frame.time_s).pose;
+      tracker = latest.pose;
     }
     tracker.timestamp_s = camera.pose.timestamp_s;
     AddPair(tracker, camera.pose);
@@ -126,6 +140,12 @@ void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
   } else if (repository_) {
     AddSample(repository_->Get(spec_.tool, spec_.reference, frame.time_s).pose);
   }
+}
+
+// After the last pair, the tracker samples up to the latest offset searched after it still count.
+bool CalibrationCapture::TrackerStillNeeded(double time_s) const {
+  const calibration::HandEyeTimeOffsetOptions& o = spec_.hand_eye_time_offset_options;
+  return last_camera_time_s_ && time_s <= *last_camera_time_s_ + o.max_offset_s + o.max_gap_s;
 }
 
 void CalibrationCapture::AddSample(const TimedPose& tool_to_reference) {
@@ -199,12 +219,14 @@ CaptureProgress CalibrationCapture::Progress() const {
 CaptureResult CalibrationCapture::Finish() const {
   std::vector<TimedPose> samples;
   std::vector<TimedPose> camera_samples;
+  std::vector<TimedPose> tracker_history;
   CaptureResult result;
   result.spec = spec_;
   {
     std::lock_guard lock(mutex_);
     samples = samples_;
     camera_samples = camera_samples_;
+    tracker_history = tracker_history_;
     result.taken = taken_;
     result.redundant = redundant_;
     result.skipped = static_cast<int>(samples_.size()) - taken_;
@@ -301,11 +323,27 @@ CaptureResult CalibrationCapture::Finish() const {
       break;
     }
     case CaptureKind::kHandEye: {
-      std::vector<calibration::HandEyePose> pairs;
+      std::vector<TimedPose> camera_ok;
+      std::vector<TimedPose> tracker_ok;  // as paired at the camera's stamps
       for (std::size_t i = 0; i < samples.size() && i < camera_samples.size(); ++i) {
         if (samples[i].ok() && camera_samples[i].ok()) {
-          pairs.push_back({samples[i].transform, camera_samples[i].transform});
+          camera_ok.push_back(camera_samples[i]);
+          tracker_ok.push_back(samples[i]);
         }
+      }
+      std::vector<calibration::HandEyePose> pairs;
+      if (spec_.hand_eye_align_time) {
+        result.hand_eye_time_offset = calibration::EstimateHandEyeTimeOffset(
+            tracker_history, camera_ok, spec_.hand_eye_time_offset_options);
+        for (const TimedPose& camera : camera_ok) {
+          const std::optional<Rigid3> tracker = calibration::InterpolateTimedPose(
+              tracker_history, camera.timestamp_s + result.hand_eye_time_offset->offset_s,
+              spec_.hand_eye_time_offset_options.max_gap_s);
+          if (tracker) pairs.push_back({*tracker, camera.transform});
+        }
+      } else {
+        for (std::size_t i = 0; i < camera_ok.size(); ++i)
+          pairs.push_back({tracker_ok[i].transform, camera_ok[i].transform});
       }
       result.hand_eye = calibration::CalibrateHandEye(pairs, spec_.hand_eye_options);
       result.transform_name = TransformName(spec_.camera_frame, spec_.reference).ToString();

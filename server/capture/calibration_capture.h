@@ -27,7 +27,11 @@
 //    spec.camera_frame ("CamA"). Pairs are taken at the camera's sample times: the camera's
 //    latest <CameraTool>To<CameraFrame>, and <Tool>To<Reference> interpolated at its timestamp
 //    (GetAt) once the tracker has a sample at or after it; a pair counts as taken only when both
-//    are OK and the tracker pose is novel. The result is <CameraFrame>To<Reference>
+//    are OK and the tracker pose is novel. The capture also keeps every OK tracker sample, and
+//    Finish first aligns the two in time (calibration::EstimateHandEyeTimeOffset: the tracker's
+//    stamps and the camera's need not mark the same instant of a measurement), then pairs each
+//    camera sample with the tracker at its time plus that offset. The result is
+//    <CameraFrame>To<Reference>
 //    (CameraToTracker, the transform to accept) and <CameraTool>To<Tool> (TagsToMarkers, the
 //    second transform), with per-pair residuals.
 //
@@ -89,6 +93,10 @@ struct CaptureSpec {
   std::string camera_tool;
   std::string camera_frame;
   calibration::HandEyeOptions hand_eye_options;
+  // Hand-eye: align the tracker's samples with the camera's in time before pairing (see above);
+  // false pairs them at their stamps as they are.
+  bool hand_eye_align_time = true;
+  calibration::HandEyeTimeOffsetOptions hand_eye_time_offset_options;
 
   // "StylusToReference": the transform captured.
   std::string CapturedName() const { return TransformName(tool, reference).ToString(); }
@@ -123,6 +131,8 @@ struct CaptureResult {
   // Hand-eye: the solution; transform_name/transform is <CameraFrame>To<Reference> and
   // second_transform_name/second_transform <CameraTool>To<Tool>.
   std::optional<calibration::HandEyeResult> hand_eye;
+  // Hand-eye: the time offset the pairs were formed with (when aligned).
+  std::optional<calibration::HandEyeTimeOffset> hand_eye_time_offset;
   std::optional<std::string> second_transform_name;
   Rigid3 second_transform = Rigid3::Identity();
 
@@ -157,6 +167,8 @@ class CalibrationCapture {
   CaptureResult Finish() const;
 
  private:
+  bool TrackerStillNeeded(double time_s) const;  // caller holds mutex_
+
   CaptureSpec spec_;
   std::string captured_name_;
   const TransformRepository* repository_;
@@ -165,6 +177,7 @@ class CalibrationCapture {
   std::vector<TimedPose> camera_samples_;  // hand-eye: the camera's side of each kept pair
   std::string camera_name_;                // hand-eye: "ReferenceTagsToCamA"
   std::optional<double> last_camera_time_s_;
+  std::vector<TimedPose> tracker_history_;  // hand-eye: every OK tracker sample, by time
   int taken_ = 0;
   int redundant_ = 0;
   std::optional<calibration::PoseNoveltyFilter> novelty_;

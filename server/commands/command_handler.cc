@@ -436,11 +436,6 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
     for (const std::string* frame : {&spec.camera_tool, &spec.camera_frame}) {
       if (!known(*frame)) return Reply::Refused(Cat("unknown frame '", *frame, "'"));
     }
-    // The closed form (Shah) only: on simulated pairs (tests/server/hand_eye_capture_test.cc)
-    // the Ceres refinement of calibration/hand_eye.h moved CameraToTracker from 0.8 mm and
-    // 0.02 deg off the truth to 5 mm and 0.4 deg off, and flagged a sixth of clean pairs as
-    // outliers; until that is understood the wizard's result is the closed form's.
-    spec.hand_eye_options.refine = false;
     const TransformResult seen = repository_.Get(spec.camera_tool, spec.camera_frame, now);
     if (seen.pose.status == PoseStatus::kInvalid && seen.reason.rfind("no path", 0) == 0) {
       return Reply::Refused(
@@ -615,6 +610,10 @@ CommandHandler::Reply CommandHandler::StopCapture() {
     reply.Add("RotationRangeDeg", FormatShortest(hand_eye.rotation_range_deg));
     reply.Add("AxisSpreadDeg", FormatShortest(hand_eye.axis_spread_deg));
     reply.Add("Refined", Bool(hand_eye.refined));
+    if (result.hand_eye_time_offset) {
+      reply.Add("TrackerTimeOffsetMs",
+                FormatShortest(1000 * result.hand_eye_time_offset->offset_s));
+    }
     message << "hand-eye: " << *result.transform_name << " and " << *result.second_transform_name
             << ", residuals " << hand_eye.rotation_rms_deg << " deg, "
             << hand_eye.translation_rms_mm << " mm RMS, " << outliers << " of "

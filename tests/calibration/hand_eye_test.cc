@@ -1,7 +1,8 @@
 // Hand-eye (AX = YB) from simulated pose pairs: a body about 1.2 m from a Vicra-like tracker
 // (0.1 degree, 0.25 mm per pose) and a camera (0.3 degree, 0.3 mm across and 1.5 mm along its
-// axis), turned up to 35 degrees about every axis. CameraToTracker and TagsToMarkers against the
-// truth; Ceres against the closed form on data with outliers; refused degenerate motion.
+// axis), turned up to 35 degrees about every axis; also with the camera's noise as a rotation
+// about the camera. CameraToTracker and TagsToMarkers against the truth; Ceres against the closed
+// form on clean data and on data with outliers; refused degenerate motion.
 #include "calibration/hand_eye.h"
 #include "core/refused_input.h"
 
@@ -39,6 +40,11 @@ struct Options {
   bool one_axis = false;  // turn about the body's z only
   double outliers = 0;    // fraction of camera poses with a gross error
   bool noise = true;
+  // The camera's noise as a tag body's pose fit has it: a small rotation about the camera
+  // itself (0.1 degree per axis), which moves the tags across the view by its lever arm, and
+  // 0.3 mm per axis; the tracker's 0.006 degree and 0.1 mm. (The isotropic default weighs
+  // rotation and translation as the old fixed sigmas did.)
+  bool rotation_about_camera = false;
   unsigned seed = 1;
 };
 
@@ -56,7 +62,15 @@ std::vector<HandEyePose> Simulate(const Options& o) {
     pose.markers_to_tracker = FromRotationVector(
         turn, Eigen::Vector3d(100 * unit(rng), 100 * unit(rng), -1200 + 100 * unit(rng)));
     pose.tags_to_camera = kCameraToTracker.inverse() * pose.markers_to_tracker * kTagsToMarkers;
-    if (o.noise) {
+    if (o.noise && o.rotation_about_camera) {
+      std::normal_distribution<double> n(0, 1);
+      auto about_origin = [&](double sigma_rad, double sigma_mm) {
+        return FromRotationVector(sigma_rad * Eigen::Vector3d(n(rng), n(rng), n(rng)),
+                                  sigma_mm * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+      };
+      pose.markers_to_tracker = about_origin(1e-4, 0.1) * pose.markers_to_tracker;
+      pose.tags_to_camera = about_origin(1.7e-3, 0.3) * pose.tags_to_camera;
+    } else if (o.noise) {
       pose.markers_to_tracker =
           Jitter(rng, pose.markers_to_tracker, 0.1, Eigen::Vector3d::Constant(0.25));
       pose.tags_to_camera = Jitter(rng, pose.tags_to_camera, 0.3, Eigen::Vector3d(0.3, 0.3, 1.5));
@@ -127,6 +141,67 @@ TEST(HandEye, CeresBeatsTheClosedFormOnNoisyDataWithOutliers) {
   EXPECT_LT(refined.mm, closed.mm / 2);
   EXPECT_LT(refined.deg, closed.deg / 2);
   EXPECT_GE(r.outlier_count, 4);
+}
+
+// Clean pairs with the camera's noise about itself (the weighting of radians against millimetres
+// that fixed sigmas got wrong here moved CameraToTracker from 0.8 to 5 mm off and flagged a sixth
+// of the pairs): over 8 seeds of 30 poses the refinement is never worse than the closed form
+// beyond the noise of one run (0.25 mm, 0.03 degree), better on average, and flags almost none.
+TEST(HandEye, RefinementIsNeverWorseThanTheClosedFormOnCleanPairs) {
+  double refined_mm = 0, closed_mm = 0, refined_deg = 0, closed_deg = 0;
+  int outliers = 0;
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    Options o;
+    o.poses = 30;
+    o.seed = seed;
+    o.rotation_about_camera = true;
+    const HandEyeResult r = CalibrateHandEye(Simulate(o));
+    ASSERT_TRUE(r.refined);
+    const Error refined = Compare(r.camera_to_tracker, kCameraToTracker);
+    const Error closed = Compare(r.closed_form_camera_to_tracker, kCameraToTracker);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_LE(refined.mm, closed.mm + 0.25);
+    EXPECT_LE(refined.deg, closed.deg + 0.03);
+    refined_mm += refined.mm / 8;
+    closed_mm += closed.mm / 8;
+    refined_deg += refined.deg / 8;
+    closed_deg += closed.deg / 8;
+    outliers += r.outlier_count;
+  }
+  std::cout << "clean, 8 seeds: refined " << refined_mm << " mm " << refined_deg
+            << " deg; closed form " << closed_mm << " mm " << closed_deg << " deg; " << outliers
+            << " of 240 pairs flagged\n";
+  EXPECT_LT(refined_mm, closed_mm);
+  EXPECT_LT(refined_deg, closed_deg);
+  EXPECT_LE(outliers, 3);  // fixed sigmas flagged about a sixth of such pairs
+}
+
+// The same with 15 % gross camera errors: the refinement finds them and lands within the clean
+// accuracy, the closed form is pulled away by them.
+TEST(HandEye, RefinementBeatsTheClosedFormWithOutliersAboutTheCamera) {
+  double refined_mm = 0, refined_deg = 0;
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    Options o;
+    o.poses = 30;
+    o.seed = seed;
+    o.rotation_about_camera = true;
+    o.outliers = 0.15;
+    const HandEyeResult r = CalibrateHandEye(Simulate(o));
+    const Error refined = Compare(r.camera_to_tracker, kCameraToTracker);
+    const Error closed = Compare(r.closed_form_camera_to_tracker, kCameraToTracker);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_LT(refined.mm, closed.mm / 2);
+    EXPECT_LT(refined.deg, closed.deg / 2);
+    EXPECT_LT(refined.mm, 3.0);
+    EXPECT_LT(refined.deg, 0.3);
+    EXPECT_GE(r.outlier_count, 1);
+    refined_mm += refined.mm / 8;
+    refined_deg += refined.deg / 8;
+  }
+  std::cout << "15 % outliers, 8 seeds: refined " << refined_mm << " mm " << refined_deg
+            << " deg on average\n";
+  EXPECT_LT(refined_mm, 1.5);
+  EXPECT_LT(refined_deg, 0.2);
 }
 
 TEST(HandEye, RefusesDegenerateMotion) {

@@ -3,7 +3,8 @@
 // tracker's samples) moved by a head-like motion, with seeded noise, feeding a transform
 // repository and a FrameBus as the tracking server does. The capture pairs each camera sample
 // with the tracker interpolated at its time, keeps only novel pairs where both are OK, solves
-// AX = YB near the truth, writes both transforms of every pair to its sequence file, and on
+// AX = YB near the truth (aligning the two in time first: a tracker that stamps late is found
+// out), writes both transforms of every pair to its sequence file, and on
 // accept saves CamAToTracker (loaded) and ReferenceTagsToReference (written; not loaded, since
 // the camera already places the tags) as new versions. Without accept nothing is written.
 #include "server/capture/calibration_capture.h"
@@ -23,6 +24,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <string>
@@ -75,7 +77,10 @@ class HandEyeCaptureTest : public ::testing::Test {
   // tracker: the tracker's sample every 1/60 s, the camera's every fourth, 7 ms after it (so the
   // pair waits for the next tracker sample). Tracker noise 0.1 mm; the camera's below.
   // The camera misses the tags while `camera_hidden`.
-  void Drive(double seconds, unsigned seed, bool camera_hidden = false) {
+  // With tracker_late_s the tracker stamps each sample that much after the instant it measured
+  // (as the NDI driver stamps a polled reply on arrival), the camera at exposure.
+  void Drive(double seconds, unsigned seed, bool camera_hidden = false,
+             double tracker_late_s = 0.0) {
     std::mt19937 random(seed);
     std::normal_distribution<double> noise(0.0, 1.0);
     auto noisy = [&](double rotation_rad, double translation_mm) {
@@ -90,9 +95,11 @@ class HandEyeCaptureTest : public ::testing::Test {
     for (int i = 0; i < steps; ++i) {
       time_s_ += 1.0 / 60;
       const double t = time_s_ - start_s_;
-      repository_.UpdateLive(
-          "ReferenceToTracker",
-          TimedPose{noisy(1e-4, 0.1) * body->ToolToTracker(t), PoseStatus::kOk, time_s_, {}});
+      repository_.UpdateLive("ReferenceToTracker",
+                             TimedPose{noisy(1e-4, 0.1) * body->ToolToTracker(t - tracker_late_s),
+                                       PoseStatus::kOk,
+                                       time_s_,
+                                       {}});
       Publish(time_s_);
       if (i % 4 == 0) {
         const double tc = time_s_ + 0.007;
@@ -197,6 +204,50 @@ TEST_F(HandEyeCaptureTest, PairsSolveNearTheTruthAndAcceptSavesBothAsNewVersions
   EXPECT_EQ(again.Field("Version"), "2");
   EXPECT_EQ(again.Field("SecondVersion"), "2");
   EXPECT_TRUE(fs::exists(again.Field("SecondPrevious")));
+}
+
+// The tracker stamps 25 ms late (the simulated Vicra through the NDI driver: 21 ms): paired at
+// their stamps the body's motion in those 25 ms (40 mm and 15 degrees RMS at up to 1 Hz) puts
+// CamAToTracker millimetres off; the capture finds the offset from the data and pairs at it.
+TEST_F(HandEyeCaptureTest, ATrackerThatStampsLateIsAlignedInTimeBeforePairing) {
+  ASSERT_TRUE(Command(StartXml(30)).result);
+  Drive(40.0, 11, /*camera_hidden=*/false, /*tracker_late_s=*/0.025);
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  const double offset_ms = std::stod(stop.Field("TrackerTimeOffsetMs"));
+  EXPECT_NEAR(offset_ms, 25.0, 2.0);
+  EXPECT_EQ(stop.Field("Refined"), "true");
+  const Rigid3 cam_to_tracker = FromMatrix(ParseRowMajor(stop.Field("Matrix")));
+  const double error_mm = (cam_to_tracker.translation() - kCamToTracker.translation()).norm();
+  const double error_deg = AngleDeg(cam_to_tracker, kCamToTracker);
+  EXPECT_LT(error_mm, 1.0);
+  EXPECT_LT(error_deg, 0.1);
+  EXPECT_EQ(stop.Field("Acceptable"), "true") << stop.Field("QualityReason");
+  std::cout << "[ measured ] tracker 25 ms late: offset found " << offset_ms
+            << " ms, CamAToTracker error " << error_mm << " mm, " << error_deg << " deg\n";
+
+  // The same capture paired at the stamps as they are: far worse.
+  CaptureSpec spec;
+  spec.kind = CaptureKind::kHandEye;
+  spec.tool = "Reference";
+  spec.reference = "Tracker";
+  spec.camera_tool = "ReferenceTags";
+  spec.camera_frame = "CamA";
+  spec.wanted_poses = 30;
+  spec.novelty = calibration::PoseNoveltyOptions{5.0, 5.0};
+  spec.hand_eye_align_time = false;
+  CalibrationCapture unaligned(spec, &repository_);
+  {
+    FrameBus::Subscription subscription =
+        bus_.Subscribe([&](const PublishedFrame& frame) { unaligned.OnFrame(frame); });
+    Drive(40.0, 11, /*camera_hidden=*/false, /*tracker_late_s=*/0.025);
+  }
+  const CaptureResult as_stamped = unaligned.Finish();
+  const double unaligned_mm =
+      (as_stamped.transform.translation() - kCamToTracker.translation()).norm();
+  std::cout << "[ measured ] paired at the stamps: CamAToTracker error " << unaligned_mm << " mm, "
+            << AngleDeg(as_stamped.transform, kCamToTracker) << " deg\n";
+  EXPECT_GT(unaligned_mm, 3 * error_mm);
 }
 
 TEST_F(HandEyeCaptureTest, PairsNeedBothSidesOkAndNothingIsWrittenWithoutAccept) {

@@ -74,8 +74,15 @@ int RunHandEyeWizard(WizardSession& session, WizardTerminal& terminal, const Liv
        << Fixed(NumberField(stop, "RotationRangeDeg"), 1) << " deg, axis spread "
        << Fixed(NumberField(stop, "AxisSpreadDeg"), 1) << " deg\n"
        << "  per-pair residuals: rotation max " << Fixed(Largest(rotation_residuals)) << " deg, "
-       << "translation max " << Fixed(Largest(translation_residuals)) << " mm\n"
-       << "  RMS " << Fixed(rotation_rms_deg) << " deg (limit " << Fixed(rotation_limit)
+       << "translation max " << Fixed(Largest(translation_residuals)) << " mm\n";
+  if (!stop.Field("TrackerTimeOffsetMs").empty()) {
+    // The pairs were formed with the tracker's samples shifted by this (the capture aligns the
+    // two in time); a large one says a device stamps late.
+    text << "  time alignment: each camera pose paired with the tracker's "
+         << Fixed(NumberField(stop, "TrackerTimeOffsetMs"), 1) << " ms after its stamp"
+         << (stop.Field("Refined") == "true" ? "; refined with Ceres" : "") << "\n";
+  }
+  text << "  RMS " << Fixed(rotation_rms_deg) << " deg (limit " << Fixed(rotation_limit)
        << " deg), " << Fixed(translation_rms_mm) << " mm (limit " << Fixed(translation_limit)
        << " mm), quality " << stop.Field("Quality");
   if (!stop.Field("QualityReason").empty()) text << ": " << stop.Field("QualityReason");

@@ -1,7 +1,3 @@
-// PARKED (not built): the end-to-end flow works (pairs, result, accept saves both files,
-// reject saves none), but on the rendered camera the saved CamAToTracker was 29.7 mm and 3.6 deg
-// off the scenario's camera pose (12 pairs, per-pair rotation residual 1.16 deg RMS), far from
-// the 3 mm / 0.5 deg asserted below. Rename back to .cc once the accuracy is understood.
 // `ostnav-calibrate live hand-eye` driven by script against a real ostnav-server on the virtual
 // operating room: the simulated Vicra and one rendered 1280x720 camera (CamA, tag36h11 frames
 // streamed over OpenIGTLink IMAGE) that the server starts itself from a scenario written here.
@@ -225,30 +221,36 @@ class LiveHandEyeWizard : public ::testing::Test {
   int port_ = 0;
 };
 
-// Accepted: CamAToTracker within 3 mm and 0.5 degree of the scenario's camera pose (a camera
-// 0.7 m from 40 mm tags: its depth noise is about 1.5 mm per pose), the tags on the Reference
-// within 2 mm and 0.5 degree, both saved as version 1.
+// Accepted: CamAToTracker within 1 mm and 0.2 degree of the scenario's camera pose (what a
+// technician would accept for a camera 0.65 m from the body; 40 pairs reach 0.15-0.25 mm and
+// 0.03 degree), the tags on the Reference within 1 mm and 0.2 degree, both saved as version 1.
+// The NDI driver stamps the Vicra's frames on arrival, about 21 ms after the measurement, the
+// camera at exposure: the capture aligns the two in time (the wizard says by how much), which
+// paired at the stamps left CamAToTracker 29.7 mm and 3.6 degrees off.
 TEST_F(LiveHandEyeWizard, AcceptedSavesCameraToTrackerNearTheScenariosCamera) {
   StartServer();
-  const Outcome o = Wizard("--poses 20 --accept-rotation-deg 1.0 --accept-translation-mm 4 --yes");
+  const Outcome o = Wizard("--poses 40 --accept-rotation-deg 1.0 --accept-translation-mm 4 --yes");
   ASSERT_EQ(o.exit_code, 0) << o.out << o.err << ReadFile(Path("server.err"));
   EXPECT_NE(o.out.find("Reference OK  ReferenceTags OK"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("] 20 of 20"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("] 40 of 40"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("per-pair residuals"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("time alignment: each camera pose paired with the tracker's"),
+            std::string::npos)
+      << o.out;
   EXPECT_NE(o.out.find("saved CamAToTracker version 1"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("saved ReferenceTagsToReference version 1"), std::string::npos) << o.out;
 
   const Rigid3 cam = ReadCalibration(Path("calibrations/CamAToTracker.json"), "CamA", "Tracker");
   const double cam_mm = (cam.translation() - kCamAToTracker.translation()).norm();
   const double cam_deg = AngleDeg(cam, kCamAToTracker);
-  EXPECT_LT(cam_mm, 3.0) << cam.matrix();
-  EXPECT_LT(cam_deg, 0.5);
+  EXPECT_LT(cam_mm, 1.0) << cam.matrix() << "\n" << o.out;
+  EXPECT_LT(cam_deg, 0.2) << o.out;
   const Rigid3 tags = ReadCalibration(Path("calibrations/ReferenceTagsToReference.json"),
                                       "ReferenceTags", "Reference");
   const double tags_mm = (tags.translation() - kTagsToReference.translation()).norm();
   const double tags_deg = AngleDeg(tags, kTagsToReference);
-  EXPECT_LT(tags_mm, 2.0) << tags.matrix();
-  EXPECT_LT(tags_deg, 0.5);
+  EXPECT_LT(tags_mm, 1.0) << tags.matrix();
+  EXPECT_LT(tags_deg, 0.2);
   std::cout << "[ measured ] hand-eye CamAToTracker error " << cam_mm << " mm, " << cam_deg
             << " deg; ReferenceTagsToReference error " << tags_mm << " mm, " << tags_deg
             << " deg\n";
