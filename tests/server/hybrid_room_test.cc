@@ -17,7 +17,8 @@
 // at worst of the truth, and closer and more certain than the NDI's own samples (tapped from the
 // devices on their way into the server);
 // (2) in B the output stays OK from the cameras, within the cameras' accuracy, with the cameras'
-// (larger) covariance; (3) the switches (A->B, B->C, C->D) do not step beyond the combined
+// covariance (about that of all three: with their measured corner noise the cameras are five times
+// as certain as the NDI); (3) the switches (A->B, B->C, C->D) do not step beyond the combined
 // 3 sigma of the poses before and after (the handover of server/fusion.h); (4) in D, once the
 // cameras are covered too, the output goes MISSING.
 #include "server/tracking_server.h"
@@ -113,6 +114,10 @@ std::string ScenarioJson() {
   return text;
 }
 
+// pixel_noise_px 0.09: what the cameras measure of themselves here (the health line: CamA
+// 0.087 px, CamB 0.065 px, from about 1500 degrees of freedom of their fits each), rounded up to
+// the larger. With the old 0.25 the cameras' covariance was about 3x too large in sd and the
+// fused RMS in A 0.075 mm; with 0.09 it is 0.031 mm (the NDI alone 0.18 mm).
 // The cameras stream at 10 Hz; their poses' validity window is set to 550 ms (validity_s), not
 // the default 250 ms, so that on a loaded 2-core machine (CI building beside the test: renders
 // of 50 ms, frames skipped) a late frame is not a MISSING.
@@ -129,7 +134,7 @@ std::string CameraJson(const std::string& name, int port) {
          std::to_string(port) + R"(, "device_name": ")" + name + R"("},
       "frame_rate_hz": 10, "validity_s": 0.55,
       "detector": {"family": "tag36h11", "decimate": 2, "sigma": 0, "refine_edges": true},
-      "pixel_noise_px": 0.25,
+      "pixel_noise_px": 0.09,
       "roi": {"enabled": true, "full_frame_every": 10, "margin_px": 40}}})";
 }
 
@@ -359,6 +364,9 @@ TEST(HybridRoom, FusesTheTrackerAndTwoRenderedCamerasHandsOverAndGoesMissingWhen
             << cam_a.frames_rendered() << " + " << cam_b.frames_rendered() << " frames (skipped "
             << cam_a.frames_skipped() << " + " << cam_b.frames_skipped() << "), "
             << cam_a.mean_render_ms() << " ms per frame\n";
+  // The server's health line: each camera's corner noise measured from its own fits (issue 6)
+  // beside the configured pixel_noise_px.
+  std::cout << "health: " << health << "\n";
 
   const std::vector<PublishedFrame> frames = published.frames();
   const std::vector<TappedSample> tapped = sources.samples();
@@ -479,10 +487,12 @@ TEST(HybridRoom, FusesTheTrackerAndTwoRenderedCamerasHandsOverAndGoesMissingWhen
   ASSERT_GT(cameras_b.n, 5);
   EXPECT_EQ(missing_b, 0);
   EXPECT_LT(output_b.max, 1.0);
-  // The fused cameras' covariance: larger than with the NDI (by about 15 %: the NDI's sd is twice
-  // theirs), and the two cameras' own fused, which the server inflates by the motion a sample
-  // older than the newest may have missed (server/fusion.h; more when frames come late).
-  EXPECT_GT(output_b.MedianSd(), 1.05 * fused_a.MedianSd());
+  // The fused cameras' covariance: about that of all three (the NDI's sd is five times theirs,
+  // and in A the cameras' samples, older than the NDI's newest, are inflated by the motion they
+  // may have missed, server/fusion.h), and the two cameras' own fused, which the server inflates
+  // the same way (more when frames come late).
+  EXPECT_GT(output_b.MedianSd(), 0.7 * fused_a.MedianSd());
+  EXPECT_LT(output_b.MedianSd(), 1.5 * fused_a.MedianSd());
   EXPECT_GT(output_b.MedianSd(), 0.95 * cameras_b.MedianSd());
   EXPECT_LT(output_b.MedianSd(), 1.3 * cameras_b.MedianSd());
   // Far below either camera alone (depth along its axis): both cameras are used.

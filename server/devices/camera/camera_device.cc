@@ -119,7 +119,11 @@ DeviceFrame CameraDevice::Process(const CameraImage& image) {
       sample.pose.transform = pose->body_to_camera;
       sample.pose.covariance = pose->covariance;
       sample.pose.status = pose->ambiguous ? PoseStatus::kInvalid : PoseStatus::kOk;
-      if (sample.pose.ok()) last_ok_[b] = sample.pose;
+      if (sample.pose.ok()) {
+        last_ok_[b] = sample.pose;
+        std::lock_guard<std::mutex> lock(stats_mutex_);
+        pixel_noise_.AddBodyPose(*pose);
+      }
     }
     // Only trusted poses steer the regions; an ambiguous one may be the wrong flip.
     roi_.Observe(b, image.timestamp_s,
@@ -213,6 +217,10 @@ void CameraDevice::Run() {
     }
     last_frame_s_ = NowSeconds();
     last_exposure_s_ = image->timestamp_s;
+    {
+      std::lock_guard<std::mutex> lock(observer_mutex_);
+      if (image_observer_) image_observer_(*image);
+    }
     DeviceFrame frame;
     try {
       frame = Process(*image);
@@ -228,6 +236,11 @@ void CameraDevice::Run() {
   running_ = false;
 }
 
+void CameraDevice::SetImageObserver(ImageObserver observer) {
+  std::lock_guard<std::mutex> lock(observer_mutex_);
+  image_observer_ = std::move(observer);
+}
+
 void CameraDevice::Stop() {
   if (!thread_.joinable()) return;
   stop_ = true;
@@ -235,6 +248,11 @@ void CameraDevice::Stop() {
   running_ = false;
   // The last word on every body: not tracked any more.
   if (delivered_ok_ && callback_) DeliverAllMissing(NowSeconds());
+}
+
+PixelNoiseEstimate CameraDevice::MeasuredPixelNoise() const {
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  return pixel_noise_.Estimate();
 }
 
 std::string CameraDevice::Health() const {
@@ -250,6 +268,8 @@ std::string CameraDevice::Health() const {
            << std::setprecision(0) << 100.0 * roi_statistics_.region_pixel_fraction
            << " % of the image";
     }
+    text << "; corner noise " << DescribePixelNoise(pixel_noise_.Estimate()) << ", configured "
+         << std::setprecision(3) << options_.pose.tag.sigma_px << " px";
   }
   if (size_mismatch_logged_) text << "; frame size differs from the intrinsics' (poses INVALID)";
   const std::string status = source_->Status();

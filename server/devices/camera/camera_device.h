@@ -19,12 +19,14 @@
 #include "core/tag_layout.h"
 #include "server/devices/camera/body_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
+#include "server/devices/camera/pixel_noise_estimator.h"
 #include "server/devices/camera/roi_scheduler.h"
 #include "server/devices/camera/tag_detector.h"
 #include "server/devices/device.h"
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -98,7 +100,19 @@ class CameraDevice : public Device {
 
   // One frame through detection and pose, without the thread (what the thread does per frame).
   DeviceFrame Process(const CameraImage& image);
+
+  // Every frame the source delivers, before detection, goes to `observer` on the camera thread
+  // (the camera calibration capture, server/capture/camera_calibration_capture.h, keeps the
+  // latest). It must be quick. Replaces the previous observer; nullptr removes it, and once this
+  // returns the previous one is not called any more.
+  using ImageObserver = std::function<void(const CameraImage&)>;
+  void SetImageObserver(ImageObserver observer);
+  // The intrinsics the device was made with (the capture's first guess of the board's tilt).
+  const CameraIntrinsics& intrinsics() const { return options_.intrinsics; }
   const RoiScheduler& roi() const { return roi_; }
+  // The corner noise measured from this camera's own pose fits so far (pixel_noise_estimator.h),
+  // to compare with the configured pose.tag.sigma_px; Health reports both.
+  PixelNoiseEstimate MeasuredPixelNoise() const;
 
  private:
   void Run();
@@ -128,7 +142,10 @@ class CameraDevice : public Device {
   double last_exposure_s_ = 0;  // its timestamp
   std::atomic<bool> size_mismatch_logged_{false};  // frames not of the intrinsics' size
   mutable std::mutex stats_mutex_;
-  RoiStatistics roi_statistics_;  // a copy for Health, under stats_mutex_
+  RoiStatistics roi_statistics_;     // a copy for Health, under stats_mutex_
+  PixelNoiseEstimator pixel_noise_;  // every trusted body fit, under stats_mutex_
+  std::mutex observer_mutex_;
+  ImageObserver image_observer_;  // under observer_mutex_
 };
 
 }  // namespace ostnav::server
