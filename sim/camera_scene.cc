@@ -68,6 +68,27 @@ std::string ShortestText(double value) {
 
 }  // namespace
 
+Rigid3 BoardToCamera(const Scenario& scenario, std::size_t camera, std::size_t board, double t) {
+  const ScenarioBoard& b = scenario.boards.at(board);
+  return scenario.cameras.at(camera).camera_to_room.inverse() * scenario.ToolToRoom(b.tool, t) *
+         b.board_to_tool;
+}
+
+void AddBoardTruth(const Scenario& scenario, std::size_t camera, double t,
+                   std::size_t points_in_view, std::size_t points, SequenceFrame& truth) {
+  if (scenario.boards.empty()) return;
+  const ScenarioCamera& c = scenario.cameras.at(camera);
+  const ScenarioBoard& board = scenario.boards.front();
+  SequenceTransform transform;
+  transform.name = board.tool;
+  transform.name += "To";
+  transform.name += c.name;
+  transform.matrix = (c.camera_to_room.inverse() * scenario.ToolToRoom(board.tool, t)).matrix();
+  transform.status =
+      points > 0 && points_in_view == points ? PoseStatus::kOk : PoseStatus::kMissing;
+  truth.transforms.insert(truth.transforms.begin(), std::move(transform));
+}
+
 SequenceFrame CameraTruthFrame(const Scenario& scenario, std::size_t camera, std::int64_t frame,
                                double t, double exposure_unix_s, const RenderedFrame& rendered) {
   const ScenarioCamera& c = scenario.cameras.at(camera);

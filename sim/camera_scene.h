@@ -46,6 +46,16 @@ RenderOptions CameraRenderOptions(const Scenario& scenario, std::size_t camera, 
 // The tag family of the scenario's tag bodies (tag36h11 when there are none).
 std::string ScenarioTagFamily(const Scenario& scenario);
 
+// Where board `board` of the scenario is in camera `camera` at scenario time t:
+// inverse(CameraToRoom) * ToolToRoom(t) * BoardToTool.
+Rigid3 BoardToCamera(const Scenario& scenario, std::size_t camera, std::size_t board, double t);
+
+// A scenario with boards: its truth frame (as CameraTruthFrame's, without tags) also holds
+// <Tool>To<Camera> of the board's tool, OK when every board point is inside the image
+// (`points_in_view` of `points` in all), MISSING otherwise.
+void AddBoardTruth(const Scenario& scenario, std::size_t camera, double t,
+                   std::size_t points_in_view, std::size_t points, SequenceFrame& truth);
+
 SequenceFrame CameraTruthFrame(const Scenario& scenario, std::size_t camera, std::int64_t frame,
                                double t, double exposure_unix_s, const RenderedFrame& rendered);
 

@@ -4,6 +4,7 @@
 #include "core/logging.h"
 #include "core/tcp.h"
 #include "igtl/image_message.h"
+#include "sim/camera/board_renderer.h"
 #include "sim/camera/sensor_noise.h"
 #include "sim/camera/tag_renderer.h"
 #include "sim/camera_scene.h"
@@ -204,6 +205,13 @@ void CameraStream::RenderLoop() {
   const ScenarioCamera& camera = scenario_->cameras[camera_];
   try {
     TagRenderer renderer(camera.intrinsics, ScenarioTagFamily(*scenario_));
+    // A scenario with a calibration board shows the board instead of tags (sim/scenario.h).
+    std::optional<BoardRenderer> board_renderer;
+    std::size_t board_points = 0;
+    if (!scenario_->boards.empty()) {
+      board_renderer.emplace(camera.intrinsics, scenario_->boards.front().board);
+      board_points = calibration::BoardPoints(scenario_->boards.front().board).size();
+    }
     std::int64_t k = CameraFrameAtOrAfter(camera, NowSeconds() - start_process_s_);
     while (!stop_) {
       const double t = CameraFrameTime(camera, k);
@@ -220,8 +228,16 @@ void CameraStream::RenderLoop() {
           CameraRenderOptions(*scenario_, camera_, t, k, options_.supersampling);
       const double noise_grey = render_options.noise_sigma_grey;
       render_options.noise_sigma_grey = 0;
-      RenderedFrame frame =
-          renderer.Render(TagBodiesInCamera(*scenario_, camera_, t), render_options);
+      RenderedFrame frame;
+      std::size_t board_points_in_view = 0;
+      if (board_renderer) {
+        RenderedBoard board =
+            board_renderer->Render(BoardToCamera(*scenario_, camera_, 0, t), render_options);
+        frame.image = std::move(board.image);
+        board_points_in_view = board.point_ids.size();
+      } else {
+        frame = renderer.Render(TagBodiesInCamera(*scenario_, camera_, t), render_options);
+      }
       AddSensorNoise(frame.image, noise_grey, render_options.seed);
       const double exposure_unix_s = UnixSecondsFromProcessSeconds(exposure_process_s);
       igtl::GreyImage image;
@@ -236,7 +252,9 @@ void CameraStream::RenderLoop() {
       ++rendered_;
       if (truth_) {
         std::lock_guard<std::mutex> lock(truth_->mutex);
-        truth_->writer.Append(CameraTruthFrame(*scenario_, camera_, k, t, exposure_unix_s, frame));
+        SequenceFrame truth = CameraTruthFrame(*scenario_, camera_, k, t, exposure_unix_s, frame);
+        AddBoardTruth(*scenario_, camera_, t, board_points_in_view, board_points, truth);
+        truth_->writer.Append(std::move(truth));
         if (t - truth_->last_flush_s >= kTruthFlushS) {
           truth_->writer.Flush();
           truth_->last_flush_s = t;

@@ -135,6 +135,23 @@ class TouchPointsMotion : public Motion {
   double move_, dwell_;
 };
 
+class PhasesMotion : public Motion {
+ public:
+  explicit PhasesMotion(std::vector<MotionPhase> phases) : phases_(std::move(phases)) {}
+
+  Rigid3 ToolToTracker(double t) const override {
+    double start = 0;
+    for (std::size_t k = 0; k + 1 < phases_.size(); ++k) {
+      if (t < start + phases_[k].duration_s) return phases_[k].motion->ToolToTracker(t - start);
+      start += phases_[k].duration_s;
+    }
+    return phases_.back().motion->ToolToTracker(t - start);
+  }
+
+ private:
+  std::vector<MotionPhase> phases_;
+};
+
 class HeadLikeMotion : public Motion {
  public:
   HeadLikeMotion(const Rigid3& base, double amplitude_mm, double amplitude_deg, unsigned seed)
@@ -232,6 +249,15 @@ std::unique_ptr<Motion> MakeTouchPoints(const std::vector<Eigen::Vector3d>& poin
                                         double dwell_s) {
   if (points.empty()) throw std::invalid_argument("touching points needs at least one point");
   return std::make_unique<TouchPointsMotion>(points, tip, orientation, move_s, dwell_s);
+}
+
+std::unique_ptr<Motion> MakePhases(std::vector<MotionPhase> phases) {
+  if (phases.empty()) throw std::invalid_argument("a phased motion needs at least one phase");
+  for (const MotionPhase& phase : phases) {
+    if (!phase.motion) throw std::invalid_argument("a phase without a motion");
+    if (!(phase.duration_s > 0)) throw std::invalid_argument("a phase must last longer than 0 s");
+  }
+  return std::make_unique<PhasesMotion>(std::move(phases));
 }
 
 std::unique_ptr<Motion> MakeHeadLike(const Rigid3& base, double amplitude_mm, double amplitude_deg,

@@ -43,6 +43,14 @@ std::unique_ptr<Motion> MakeTouchPoints(const std::vector<Eigen::Vector3d>& poin
                                         const Eigen::Matrix3d& orientation_in_tracker,
                                         double move_s, double dwell_s);
 
+// One motion after another, as a scripted session: phase k runs its motion on its own clock
+// (from 0 when the phase starts) for duration_s; the last phase goes on after its duration.
+struct MotionPhase {
+  double duration_s = 0;
+  std::shared_ptr<const Motion> motion;
+};
+std::unique_ptr<Motion> MakePhases(std::vector<MotionPhase> phases);
+
 // A head wearing an HMD: small smooth random motion (a sum of sinusoids between 0.1 and 1 Hz
 // with seeded random phases) about a base pose, with RMS amplitudes in mm and degrees.
 std::unique_ptr<Motion> MakeHeadLike(const Rigid3& base_tool_to_tracker, double amplitude_mm,

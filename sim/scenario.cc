@@ -4,6 +4,7 @@
 #include "core/sequence_file.h"
 #include "ndi/rom_file.h"
 #include "ndi/tool_geometry_json.h"
+#include "sim/touch_tour.h"
 
 #include <cstdlib>
 #include <set>
@@ -102,9 +103,50 @@ std::unique_ptr<Motion> RecordedMotion(const ConfigNode& node) {
   return MakeRecorded(std::move(times), std::move(poses));
 }
 
+// A touch tour (sim/touch_tour.h): the stylus going round holes.
+std::unique_ptr<Motion> TouchTourMotion(const ConfigNode& node) {
+  std::vector<TourStop> stops;
+  for (const ConfigNode& item : node.Required<std::vector<ConfigNode>>("stops")) {
+    TourStop stop;
+    stop.tip_in_tracker = Vector3(item, "point_mm");
+    stop.shaft_in_tracker = Vector3(item, "shaft");
+    if (stop.shaft_in_tracker.norm() < 1e-9) item.FailAt("shaft", "must not be zero");
+    stop.dwell_s = item.Required<double>("dwell_s", InRange(0.0, 1e6));
+    stop.rock_deg = item.Optional<double>("rock_deg", 0.0, InRange(0.0, 45.0));
+    item.RejectUnknownKeys();
+    stops.push_back(stop);
+  }
+  if (stops.empty()) node.FailAt("stops", "needs at least one stop");
+  const Eigen::Vector3d tip = Vector3(node, "tip_mm");
+  if (tip.norm() < 1e-9) node.FailAt("tip_mm", "the tip must not be at the tool origin");
+  TourTiming timing;
+  timing.move_s = node.Required<double>("move_s", Positive());
+  timing.start_s = node.Optional<double>("start_s", 0.0, InRange(0.0, 1e6));
+  timing.lift_mm = node.Optional<double>("lift_mm", 10.0, InRange(0.0, 500.0));
+  timing.loop = node.Optional<bool>("loop", false);
+  return MakeTouchTour(std::move(stops), tip, timing);
+}
+
+std::unique_ptr<Motion> ParseMotion(const ConfigNode& node);
+
+// A scripted session: each phase's motion on its own clock, one after another (MakePhases).
+std::unique_ptr<Motion> PhasesMotion(const ConfigNode& node) {
+  std::vector<MotionPhase> phases;
+  for (const ConfigNode& item : node.Required<std::vector<ConfigNode>>("phases")) {
+    MotionPhase phase;
+    phase.duration_s = item.Required<double>("duration_s", Positive());
+    phase.motion = ParseMotion(item.Required<ConfigNode>("motion"));
+    item.RejectUnknownKeys();
+    phases.push_back(std::move(phase));
+  }
+  if (phases.empty()) node.FailAt("phases", "needs at least one phase");
+  return MakePhases(std::move(phases));
+}
+
 std::unique_ptr<Motion> ParseMotion(const ConfigNode& node) {
-  const std::string type = node.Required<std::string>(
-      "type", OneOf({"static", "pivot", "spin", "sweep", "touch_points", "head_like", "recorded"}));
+  const std::string type =
+      node.Required<std::string>("type", OneOf({"static", "pivot", "spin", "sweep", "touch_points",
+                                                "head_like", "recorded", "touch_tour", "phases"}));
   std::unique_ptr<Motion> motion;
   if (type == "static") {
     motion = MakeStatic(Pose(node, "pose"));
@@ -135,6 +177,10 @@ std::unique_ptr<Motion> ParseMotion(const ConfigNode& node) {
     motion = MakeHeadLike(Pose(node, "pose"), node.Required<double>("amplitude_mm"),
                           node.Required<double>("amplitude_deg"),
                           static_cast<unsigned>(node.Optional<int>("seed", 1, AtLeast(0))));
+  } else if (type == "touch_tour") {
+    motion = TouchTourMotion(node);
+  } else if (type == "phases") {
+    motion = PhasesMotion(node);
   } else {
     motion = RecordedMotion(node);
   }
@@ -273,6 +319,20 @@ ScenarioTagBody ParseTagBody(const ConfigNode& node, const std::set<std::string>
   return body;
 }
 
+ScenarioBoard ParseBoard(const ConfigNode& node, const std::set<std::string>& tool_names) {
+  ScenarioBoard board;
+  board.tool = node.Required<std::string>("tool", NotEmpty());
+  if (!tool_names.count(board.tool)) node.FailAt("tool", "no tool named " + board.tool);
+  try {
+    board.board = calibration::ParseBoardSpec(node.Required<std::string>("board", NotEmpty()));
+  } catch (const std::invalid_argument& e) {
+    node.FailAt("board", e.what());
+  }
+  if (node.Has("board_to_tool")) board.board_to_tool = Pose(node, "board_to_tool");
+  node.RejectUnknownKeys();
+  return board;
+}
+
 void ParseCameras(const ConfigNode& root, Scenario& scenario) {
   std::set<std::string> names;
   for (const SimulatedTool& tool : scenario.tools) names.insert(tool.name);
@@ -301,6 +361,16 @@ void ParseCameras(const ConfigNode& root, Scenario& scenario) {
                                   " of the first tag body (one family per scenario)");
       }
       scenario.tag_bodies.push_back(std::move(body));
+    }
+  }
+  if (root.Has("boards")) {
+    for (const ConfigNode& node : root.Required<std::vector<ConfigNode>>("boards")) {
+      scenario.boards.push_back(ParseBoard(node, names));
+    }
+    if (!scenario.tag_bodies.empty()) {
+      root.FailAt("boards",
+                  "a scenario has calibration \"boards\" or \"tag_bodies\", not both (its "
+                  "cameras show either the board or the tags)");
     }
   }
 }

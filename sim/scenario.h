@@ -17,6 +17,7 @@
 //                "disabled": [[1.0, 2.0]]}],     optional: intervals its handle reports DISABLED
 //     "cameras": [...],                          optional: simulated cameras (below)
 //     "tag_bodies": [...],                       optional: AprilTags on tools (below)
+//     "boards": [...],                           optional: calibration boards on tools (below)
 //     "faults": {"bad_crc_fraction": 0.1,        optional, of TX/BX replies
 //                "truncated_fraction": 0.05,     optional, of TX/BX replies
 //                "stall": {"at_s": 5, "seconds": 2},
@@ -33,6 +34,11 @@
 //   touch_points {"points_mm": [[x,y,z]...], "tip_mm", "pose" (its rotation), "move_s", "dwell_s"}
 //   head_like    {"pose", "amplitude_mm", "amplitude_deg", "seed"?}
 //   recorded     {"file": "x.igs.mha", "transform": "StylusToTracker"} (OK frames only)
+//   touch_tour   {"tip_mm", "stops": [{"point_mm", "shaft", "dwell_s", "rock_deg"?}], "move_s",
+//                 "start_s"?, "lift_mm"?, "loop"?} (sim/touch_tour.h: holes touched in turn)
+//   phases       {"phases": [{"duration_s": 12, "motion": {...}}, ...]}: one motion after
+//                another, each on its own clock; the last goes on after its duration (a scripted
+//                session: configs/sim/demo-session.json)
 //
 // A relative .rom or geometry path is looked up beside the scenario file first, then in the
 // shared NDI tool definitions (NdiToolDefinitionsDir()).
@@ -51,7 +57,15 @@
 //   {"tool": "Reference", "layout": "reference-tags.json",
 //    "tags_to_tool": {...}}                      optional pose: the layout's frame in the tool's
 // Layout paths are relative to the scenario file. All layouts use one tag family.
+//
+// Calibration boards (for the camera calibration wizard), each carried by a tool (camera-only
+// usually, moved by its motion):
+//   {"tool": "Board", "board": "chessboard:9x6:25",   calibration/calibration_board.h's text
+//    "board_to_tool": {...}}                     optional pose: the board frame in the tool's
+// A camera of a scenario with a board shows the first board (sim/camera/board_renderer.h) and
+// no tags: a scenario has "boards" or "tag_bodies", not both.
 
+#include "calibration/calibration_board.h"
 #include "core/rigid_transform.h"
 #include "core/tag_layout.h"
 #include "ndi/tool_geometry.h"
@@ -125,6 +139,13 @@ struct ScenarioTagBody {
   Rigid3 tags_to_tool = Rigid3::Identity();  // the layout's frame in the tool's frame
 };
 
+// A calibration board carried by a tool.
+struct ScenarioBoard {
+  std::string tool;  // a tool of `tools` or `camera_only_tools`
+  calibration::BoardSpec board;
+  Rigid3 board_to_tool = Rigid3::Identity();  // the board frame in the tool's frame
+};
+
 struct Scenario {
   TrackerModel tracker = VicraModel();
   Rigid3 tracker_to_room = Rigid3::Identity();
@@ -135,6 +156,7 @@ struct Scenario {
   std::vector<SimulatedTool> camera_only_tools;
   std::vector<ScenarioCamera> cameras;
   std::vector<ScenarioTagBody> tag_bodies;
+  std::vector<ScenarioBoard> boards;
 
   // The true pose of tool `index` at scenario time t (seconds): inverse(TrackerToRoom) *
   // ToolToRoom(t).
