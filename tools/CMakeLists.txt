@@ -25,13 +25,13 @@ if(TARGET ostnav-calibrate AND TARGET ostnav_hmd_client)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_hmd_wizard)
   target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_HMD_WIZARD=1)
 endif()
-# The live wizards (ostnav-calibrate live pivot|axis|points|surface|hand-eye): a library of
+# The live wizards (ostnav-calibrate live pivot|axis|points|surface|hand-eye|camera): a library of
 # their own, linked into ostnav-calibrate; they reach ostnav-server through its OpenIGTLink commands.
 if(TARGET ostnav-calibrate AND TARGET ostnav_server AND TARGET ostnav_igtl)
   add_library(ostnav_live_wizards wizards/wizard_terminal.cc wizards/wizard_session.cc
     wizards/live_wizard.cc wizards/fiducial_registration.cc wizards/pivot_wizard.cc
     wizards/axis_wizard.cc wizards/points_wizard.cc wizards/surface_wizard.cc
-    wizards/hand_eye_wizard.cc)
+    wizards/hand_eye_wizard.cc wizards/camera_wizard.cc)
   target_link_libraries(ostnav_live_wizards
     PUBLIC ostnav_server ostnav_igtl ostnav_registration ostnav_calibration ostnav_core)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_live_wizards)

@@ -85,7 +85,7 @@ constexpr const char* kUsage = R"(usage:
   ostnav-calibrate register-surface --points P.csv --surface S.stl [--initial T.txt] [--json]
       PointsToSurface by ICP onto a mesh (.stl .obj .ply .vtp .vtk); --initial is a file of 16
       row-major numbers (default: identity).
-  ostnav-calibrate live pivot|axis|points|surface|hand-eye --server HOST:PORT --secret-file F ...
+  ostnav-calibrate live pivot|axis|points|surface|hand-eye|camera --server HOST:PORT --secret-file F ...
       live calibration wizards against ostnav-server (ostnav-calibrate live --help)
   ostnav-calibrate hmd [options]
       SPAAM eye calibration of an optical see-through HMD (ostnav-calibrate hmd --help)

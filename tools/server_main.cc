@@ -107,10 +107,25 @@ int main(int argc, char** argv) {
     server::Recorder recorder(tracking.bus(), recording, config.publish);
     server::CalibrationStore store(tracking.repository(), config.calibrations,
                                    config_folder / "calibrations");
-    server::CommandHandler commands(
-        tracking.bus(), tracking.repository(), &recorder, store,
-        {config.server.control_secret, [&tracking] { return tracking.Health(); },
-         recording.folder / "captures"});
+    server::CommandHandlerOptions command_options;
+    command_options.control_secret = config.server.control_secret;
+    command_options.status = [&tracking] { return tracking.Health(); };
+    command_options.captures_folder = recording.folder / "captures";
+    // The camera capture (StartCapture Kind="camera") takes frames from the camera devices and
+    // saves into the intrinsics file each one's config names.
+    command_options.cameras = [&tracking] {
+      std::vector<server::CameraForCapture> cameras;
+      for (const auto& device : tracking.devices()) {
+        auto* camera = dynamic_cast<server::CameraDevice*>(device.get());
+        const DeviceConfig* entry = tracking.config().FindDevice(device->name());
+        if (camera && entry && entry->camera) {
+          cameras.push_back({device->name(), camera, entry->camera->intrinsics});
+        }
+      }
+      return cameras;
+    };
+    server::CommandHandler commands(tracking.bus(), tracking.repository(), &recorder, store,
+                                    command_options);
 
     server::IgtlServerOptions igtl_options;
     igtl_options.config = config.server;

@@ -246,6 +246,7 @@ CommandHandler::CommandHandler(FrameBus& bus, TransformRepository& repository, R
 
 CommandHandler::~CommandHandler() {
   capture_subscription_.Reset();
+  camera_capture_.reset();  // stops observing the camera
 }
 
 CommandHandler::Callback CommandHandler::AsCallback() {
@@ -267,12 +268,12 @@ std::string CommandHandler::Handle(const ClientInfo& client, const igtl::Message
 
 bool CommandHandler::capture_running() const {
   std::lock_guard lock(mutex_);
-  return capture_ != nullptr;
+  return capture_ != nullptr || camera_capture_ != nullptr;
 }
 
 bool CommandHandler::has_pending_result() const {
   std::lock_guard lock(mutex_);
-  return pending_.has_value();
+  return pending_.has_value() || pending_intrinsics_.has_value();
 }
 
 std::string CommandHandler::SecretProblem(const std::optional<std::string>& secret) const {
@@ -360,8 +361,10 @@ CommandHandler::Reply CommandHandler::GetStatus() {
   const bool recording = recorder_ && recorder_->recording();
   reply.Add("Recording", Bool(recording));
   if (recording) reply.Add("RecordingFile", recorder_->Status().file.string());
-  reply.Add("Capture", capture_ ? ToString(capture_->spec().kind) : "none");
-  reply.Add("PendingResult", Bool(pending_.has_value()));
+  reply.Add("Capture", capture_          ? ToString(capture_->spec().kind)
+                       : camera_capture_ ? "camera"
+                                         : "none");
+  reply.Add("PendingResult", Bool(pending_.has_value() || pending_intrinsics_.has_value()));
   return reply;
 }
 
@@ -398,11 +401,16 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
     message += " is running: stop it first";
     return Reply::Refused(message);
   }
+  if (camera_capture_) {
+    return Reply::Refused(
+        Cat("a camera capture of ", camera_capture_->spec().camera, " is running: stop it first"));
+  }
+  if (request.Get("Kind") == "camera") return StartCameraCapture(request);
   const std::optional<CaptureKind> kind = CaptureKindFromString(request.Get("Kind").value_or(""));
   if (!kind) {
     return Reply::Refused(
         "StartCapture needs Kind=\"pivot\", \"axis\", \"points\", \"landmarks\", "
-        "\"surface\" or \"hand-eye\"");
+        "\"surface\", \"hand-eye\" or \"camera\"");
   }
   CaptureSpec spec;
   spec.kind = *kind;
@@ -500,9 +508,10 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
   message += " for the ";
   message += ToString(spec.kind);
   message += " calibration";
-  if (pending_) {
+  if (pending_ || pending_intrinsics_) {
     message += "; the previous result, not accepted, is discarded";
     pending_.reset();
+    pending_intrinsics_.reset();
   }
   capture_ = std::make_unique<CalibrationCapture>(spec, &repository_);
   CalibrationCapture* capture = capture_.get();
@@ -519,6 +528,7 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
 }
 
 CommandHandler::Reply CommandHandler::GetCaptureProgress() {
+  if (camera_capture_) return CameraProgress();
   if (!capture_) return Reply::Refused("no capture is running");
   const CaptureProgress progress = capture_->Progress();
   std::ostringstream message;
@@ -539,6 +549,7 @@ CommandHandler::Reply CommandHandler::GetCaptureProgress() {
 }
 
 CommandHandler::Reply CommandHandler::StopCapture() {
+  if (camera_capture_) return StopCameraCapture();
   if (!capture_) return Reply::Refused("no capture is running");
   capture_subscription_.Reset();
   const std::unique_ptr<CalibrationCapture> capture = std::move(capture_);
@@ -646,6 +657,7 @@ CommandHandler::Reply CommandHandler::StopCapture() {
 }
 
 CommandHandler::Reply CommandHandler::AcceptCalibration(const Request& request) {
+  if (pending_intrinsics_) return AcceptIntrinsics(request);
   if (!pending_) return Reply::Refused("no calibration result is waiting to be accepted");
   if (!pending_->acceptable) {
     return Reply::Refused(
@@ -755,6 +767,189 @@ CommandHandler::Reply CommandHandler::ReloadCalibration(const Request& request) 
       store_.Reload(request.Get("File").value_or(std::string()));
   Reply reply = Reply::Ok(Cat("reloaded ", std::to_string(read.size()), " calibration file(s)"));
   reply.Add("Files", Joined(read));
+  return reply;
+}
+
+// The camera capture (Kind="camera"): board views from a camera device's frames, then its
+// intrinsics (capture/camera_calibration_capture.h), saved into the camera's intrinsics file.
+
+CommandHandler::Reply CommandHandler::StartCameraCapture(const Request& request) {
+  const std::vector<CameraForCapture> cameras =
+      options_.cameras ? options_.cameras() : std::vector<CameraForCapture>{};
+  std::string known;
+  for (const CameraForCapture& camera : cameras) {
+    if (!known.empty()) known += ", ";
+    known += camera.name;
+  }
+  const std::string name = request.Get("Camera").value_or("");
+  const std::string board_text = request.Get("Board").value_or("");
+  if (name.empty() || board_text.empty()) {
+    return Reply::Refused(
+        "a camera capture needs Camera (a camera device's name: \"CamA\") and Board "
+        "(\"chessboard:COLSxROWS:SQUARE_MM\", \"charuco:...\" or \"aprilgrid:...\")");
+  }
+  const auto found = std::find_if(cameras.begin(), cameras.end(),
+                                  [&](const CameraForCapture& c) { return c.name == name; });
+  if (found == cameras.end() || found->device == nullptr) {
+    return Reply::Refused(Cat("no camera device named '", name, "' (cameras of this server: ",
+                              known.empty() ? std::string("none") : known, ")"));
+  }
+  CameraCaptureSpec spec;
+  spec.camera = name;
+  try {
+    spec.board = calibration::ParseBoardSpec(board_text);
+  } catch (const std::invalid_argument& error) {
+    return Reply::Refused(Cat("Board '", board_text, "': ", error.what()));
+  }
+  if (const auto views = request.Get("Views")) {
+    int value = 0;
+    const auto [end, error] = std::from_chars(views->data(), views->data() + views->size(), value);
+    if (error != std::errc() || end != views->data() + views->size() || value < 5 || value > 200) {
+      return Reply::Refused(Cat("Views must be a whole number from 5 to 200, not '", *views, "'"));
+    }
+    spec.wanted_views = value;
+  }
+  spec.guess = found->device->intrinsics();
+  std::string stem = "CameraCapture_";
+  stem += name;
+  stem += "_";
+  stem += UtcFileStamp();
+  spec.images_folder = options_.captures_folder / stem;
+  for (int n = 2; std::filesystem::exists(spec.images_folder); ++n) {
+    spec.images_folder = options_.captures_folder / Cat(stem, "_", std::to_string(n));
+  }
+
+  std::string message = Cat("capturing ", std::to_string(spec.wanted_views), " views of the board ",
+                            calibration::ToString(spec.board), " in camera ", name);
+  if (pending_ || pending_intrinsics_) {
+    message += "; the previous result, not accepted, is discarded";
+    pending_.reset();
+    pending_intrinsics_.reset();
+  }
+  camera_capture_ = std::make_unique<CameraCalibrationCapture>(spec, found->device);
+  OSTNAV_LOG_INFO(message);
+  Reply reply = Reply::Ok(message);
+  reply.Add("Kind", "camera");
+  reply.Add("Camera", name);
+  reply.Add("Board", calibration::ToString(spec.board));
+  reply.Add("Wanted", std::to_string(spec.wanted_views));
+  reply.Add("ImagesFolder", spec.images_folder.string());
+  reply.Add("IntrinsicsFile", found->intrinsics_file.string());
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::CameraProgress() {
+  const CameraCaptureProgress progress = camera_capture_->Progress();
+  Reply reply = Reply::Ok(
+      Cat(std::to_string(progress.taken), " of ", std::to_string(progress.wanted), " views"));
+  std::string coverage;
+  for (std::size_t i = 0; i < progress.coverage.size(); ++i) {
+    if (i > 0) coverage += i % 3 == 0 ? ";" : " ";
+    coverage += std::to_string(progress.coverage[i]);
+  }
+  reply.Add("Kind", "camera");
+  reply.Add("Camera", camera_capture_->spec().camera);
+  reply.Add("Taken", std::to_string(progress.taken));
+  reply.Add("Wanted", std::to_string(progress.wanted));
+  reply.Add("Frames", std::to_string(progress.frames));
+  reply.Add("Skipped", std::to_string(progress.not_found));
+  reply.Add("Redundant", std::to_string(progress.redundant));
+  reply.Add("BoardSeen", Bool(progress.board_seen));
+  reply.Add("LastReason", progress.last_reason);
+  reply.Add("Coverage", coverage);
+  reply.Add("TiltSpreadDeg", FormatShortest(progress.tilt_spread_deg));
+  reply.Add("MaxTiltDeg", FormatShortest(progress.max_tilt_deg));
+  reply.Add("Complete", Bool(progress.complete()));
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::StopCameraCapture() {
+  const std::unique_ptr<CameraCalibrationCapture> capture = std::move(camera_capture_);
+  const CameraCaptureSpec& spec = capture->spec();
+  CameraCaptureResult result;
+  try {
+    result = capture->Finish();
+  } catch (const RefusedInput& refused) {
+    Reply reply = Reply::Refused(Cat("calibration refused: ", refused.what()));
+    reply.Add("ImagesFolder", spec.images_folder.string());
+    return reply;
+  }
+  std::filesystem::path file;
+  if (options_.cameras) {
+    for (const CameraForCapture& camera : options_.cameras()) {
+      if (camera.name == spec.camera) file = camera.intrinsics_file;
+    }
+  }
+  const calibration::CameraCalibrationResult& calibration = result.calibration;
+  std::string view_names;
+  for (const std::string& view : calibration.view_names) {
+    if (!view_names.empty()) view_names += " ";
+    view_names += view;
+  }
+  Reply reply = Reply::Ok("");
+  reply.Add("Kind", "camera");
+  reply.Add("Camera", spec.camera);
+  reply.Add("Board", calibration::ToString(spec.board));
+  reply.Add("Taken", std::to_string(result.progress.taken));
+  reply.Add("Frames", std::to_string(result.progress.frames));
+  reply.Add("Skipped", std::to_string(result.progress.not_found));
+  reply.Add("Redundant", std::to_string(result.progress.redundant));
+  reply.Add("Width", std::to_string(result.width));
+  reply.Add("Height", std::to_string(result.height));
+  reply.Add("Fx", FormatShortest(calibration.camera.fx));
+  reply.Add("Fy", FormatShortest(calibration.camera.fy));
+  reply.Add("Cx", FormatShortest(calibration.camera.cx));
+  reply.Add("Cy", FormatShortest(calibration.camera.cy));
+  reply.Add("Distortion", NumberList(calibration.camera.distortion));
+  reply.Add("RmsPx", FormatShortest(calibration.rms_px));
+  reply.Add("PerImagePx", NumberList(calibration.per_image_px));
+  reply.Add("ViewNames", view_names);
+  reply.Add("TiltSpreadDeg", FormatShortest(calibration.tilt_spread_deg));
+  reply.Add("MaxTiltDeg", FormatShortest(calibration.max_tilt_deg));
+  reply.Add("IntrinsicsFile", file.string());
+  reply.Add("ImagesFolder", spec.images_folder.string());
+  reply.Add("Quality", result.quality);
+  reply.Add("QualityReason", result.quality_reason);
+  reply.Add("Acceptable", Bool(result.acceptable && !file.empty()));
+  std::ostringstream message;
+  message << "camera " << spec.camera << ": fx " << calibration.camera.fx << ", fy "
+          << calibration.camera.fy << ", cx " << calibration.camera.cx << ", cy "
+          << calibration.camera.cy << " px, RMS " << calibration.rms_px << " px over "
+          << calibration.view_names.size() << " views";
+  if (!result.acceptable) message << "; POOR, cannot be accepted: " << result.quality_reason;
+  reply.message = message.str();
+  OSTNAV_LOG_INFO("capture stopped: " << reply.message);
+  pending_intrinsics_ = PendingIntrinsics{std::move(result), spec.camera, file, spec.images_folder};
+  return reply;
+}
+
+CommandHandler::Reply CommandHandler::AcceptIntrinsics(const Request& request) {
+  const PendingIntrinsics pending = *pending_intrinsics_;
+  if (!pending.result.acceptable) {
+    return Reply::Refused(
+        Cat("the pending result is poor and cannot be accepted: ", pending.result.quality_reason));
+  }
+  if (pending.file.empty()) {
+    return Reply::Refused(
+        Cat("camera ", pending.camera, " has no intrinsics file to save into any more"));
+  }
+  const std::optional<std::filesystem::path> kept =
+      calibration::SaveIntrinsics(pending.file, pending.result.calibration);
+  pending_intrinsics_.reset();
+  const int version = KeptVersions(pending.file) + 1;
+  OSTNAV_LOG_INFO("accepted the intrinsics of camera "
+                  << pending.camera << " from " << pending.images_folder.string() << " ("
+                  << request.client << ") as version " << version << " in "
+                  << pending.file.string());
+  Reply reply =
+      Reply::Ok(Cat("accepted the intrinsics of ", pending.camera, " as version ",
+                    std::to_string(version), " in ", pending.file.string(),
+                    kept ? Cat(" (the previous kept as ", kept->string(), ")") : std::string(),
+                    "; the camera reads them at the server's next start"));
+  reply.Add("Camera", pending.camera);
+  reply.Add("File", pending.file.string());
+  reply.Add("Version", std::to_string(version));
+  reply.Add("Previous", kept ? kept->string() : std::string());
   return reply;
 }
 

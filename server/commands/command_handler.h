@@ -50,7 +50,25 @@
 //                                             Outliers (1/0); registration inputs are not
 //                                             pending (the client registers, then
 //                                             SetRegistration)
+//   StartCapture Kind=camera Camera Board [Views]
+//                                             views of a calibration board in a camera device's
+//                                             frames (Camera: its name, "CamA"; Board as
+//                                             calibration/calibration_board.h: "chessboard:9x6:25";
+//                                             Views 15, 5..200), taken when they show a new tilt
+//                                             or a new image region
+//                                             (capture/camera_calibration_capture.h). Its
+//                                             GetCaptureProgress: Taken, Wanted, Frames, Skipped
+//                                             (no board), Redundant, BoardSeen, LastReason,
+//                                             Coverage ("a b c;d e f;g h i", views per image
+//                                             region), TiltSpreadDeg, MaxTiltDeg, Complete. Its
+//                                             StopCapture: Camera, Board, Width, Height, Fx, Fy,
+//                                             Cx, Cy, Distortion, RmsPx, PerImagePx, ViewNames,
+//                                             TiltSpreadDeg, IntrinsicsFile (where an accept
+//                                             saves), ImagesFolder (the views as PNG), Quality,
+//                                             Acceptable; pending until accepted
 //   AcceptCalibration                         writes the pending result as a new version;
+//                                             camera: the camera's intrinsics file (atomic, the
+//                                             previous kept as FILE.N; read at the next start);
 //                                             hand-eye: both transforms (Second* fields), the
 //                                             second written but not loaded (SecondLoaded=false)
 //                                             when loading it would close a cycle of frames
@@ -71,6 +89,7 @@
 #include "igtl/message.h"
 #include "server/calibration_store.h"
 #include "server/capture/calibration_capture.h"
+#include "server/capture/camera_calibration_capture.h"
 #include "server/frame_bus.h"
 #include "server/network/igtl_server.h"
 #include "server/recording/recorder.h"
@@ -94,6 +113,8 @@ struct CommandHandlerOptions {
   std::optional<std::string> control_secret;  // ServerConfig::control_secret
   std::function<std::string()> status;        // device health for GetStatus
   std::filesystem::path captures_folder;      // capture sequence files go here (created)
+  // The camera devices a camera capture may use (empty or unset: none).
+  std::function<std::vector<CameraForCapture>()> cameras;
 };
 
 // A reply read back (for clients, wizards and tests).
@@ -152,6 +173,11 @@ class CommandHandler {
   Reply AcceptCalibration(const Request& request);
   Reply SetRegistration(const Request& request);
   Reply ReloadCalibration(const Request& request);
+  // The camera capture (Kind="camera"): its own capture and pending intrinsics.
+  Reply StartCameraCapture(const Request& request);
+  Reply CameraProgress();
+  Reply StopCameraCapture();
+  Reply AcceptIntrinsics(const Request& request);
   // Empty when the secret is right; otherwise why it is refused.
   std::string SecretProblem(const std::optional<std::string>& secret) const;
 
@@ -165,6 +191,14 @@ class CommandHandler {
   std::unique_ptr<CalibrationCapture> capture_;
   FrameBus::Subscription capture_subscription_;
   std::optional<CaptureResult> pending_;
+  struct PendingIntrinsics {
+    CameraCaptureResult result;
+    std::string camera;
+    std::filesystem::path file;  // the camera's intrinsics file
+    std::filesystem::path images_folder;
+  };
+  std::unique_ptr<CameraCalibrationCapture> camera_capture_;
+  std::optional<PendingIntrinsics> pending_intrinsics_;
 };
 
 // True if both are equal, in time that depends only on their lengths.

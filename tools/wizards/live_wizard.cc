@@ -1,4 +1,5 @@
 // `ostnav-calibrate live ...`: the command line of the live wizards and what they share.
+#include "calibration/calibration_board.h"
 #include "core/refused_input.h"
 #include "core/transform_name.h"
 #include "registration/point_csv.h"
@@ -17,7 +18,7 @@
 namespace ostnav::wizards {
 
 const char* const kLiveUsage =
-    R"(  ostnav-calibrate live pivot|axis|points|surface|hand-eye --server HOST:PORT --secret-file F
+    R"(  ostnav-calibrate live pivot|axis|points|surface|hand-eye|camera --server HOST:PORT --secret-file F
                         [--tool Stylus] [--reference Reference] [--poses N] [--yes | --no]
                         [--timeout-s S] ...
       terminal wizards against a running ostnav-server: what to do next, live tool visibility, a
@@ -38,6 +39,10 @@ const char* const kLiveUsage =
                [--accept-rotation-deg 1.0] [--accept-translation-mm 3.0]   a body with markers
                and tags moved in view of both (AX = YB): saves CamAToTracker and
                ReferenceTagsToReference
+      camera   --camera CamA --board chessboard:COLSxROWS:SQUARE_MM|charuco:...|aprilgrid:...
+               [--views 15] [--accept-rms-px 1.0]   a board shown to the server's camera at new
+               tilts and in new image regions: intrinsics and distortion, RMS and per-view
+               errors; saves the camera's intrinsics file (read at the server's next start)
   live exit codes: 0 accepted and saved; 1 error; 2 result not acceptable (nothing saved); 3
   rejected (nothing saved)
 )";
@@ -70,9 +75,10 @@ int WholeNumber(const std::string& option, const std::string& text, int low, int
 }  // namespace
 
 LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string* kind) {
-  static const std::set<std::string> kinds = {"pivot", "axis", "points", "surface", "hand-eye"};
+  static const std::set<std::string> kinds = {"pivot",   "axis",     "points",
+                                              "surface", "hand-eye", "camera"};
   if (args.empty() || kinds.count(args.front()) == 0) {
-    throw WizardUsageError("live needs a wizard: pivot, axis, points, surface or hand-eye");
+    throw WizardUsageError("live needs a wizard: pivot, axis, points, surface, hand-eye or camera");
   }
   *kind = args.front();
   const std::set<std::string> common = {"--server",    "--secret-file", "--tool",
@@ -84,7 +90,8 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
       {"surface",
        {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--surface",
         "--surface-points", "--spacing-mm"}},
-      {"hand-eye", {"--tracker", "--camera", "--accept-rotation-deg", "--accept-translation-mm"}}};
+      {"hand-eye", {"--tracker", "--camera", "--accept-rotation-deg", "--accept-translation-mm"}},
+      {"camera", {"--camera", "--board", "--views", "--accept-rms-px"}}};
   const std::set<std::string> flags = *kind == "points" || *kind == "surface"
                                           ? std::set<std::string>{"--yes", "--no", "--auto-match"}
                                           : std::set<std::string>{"--yes", "--no"};
@@ -185,6 +192,20 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
       }
     }
   }
+  if (*kind == "camera") {
+    options.camera_device = required("--camera");
+    options.board = required("--board");
+    try {
+      calibration::ParseBoardSpec(options.board);
+    } catch (const std::invalid_argument& error) {
+      throw WizardUsageError(Cat("live camera: --board '", options.board, "': ", error.what()));
+    }
+    if (values.count("--views")) options.views = WholeNumber("--views", values["--views"], 5, 200);
+    if (values.count("--accept-rms-px")) {
+      options.accept_rms_px = Number("--accept-rms-px", values["--accept-rms-px"]);
+      if (*options.accept_rms_px <= 0) throw WizardUsageError("--accept-rms-px must be > 0");
+    }
+  }
   return options;
 }
 
@@ -241,6 +262,11 @@ int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::o
     WizardTerminal terminal(in, out, options.answer, isatty(STDOUT_FILENO) == 1);
     WizardSession session(options.session);
     session.WaitForStream(1.0);
+    if (kind == "camera") {  // the camera's frames stay in the server: no tools to show
+      terminal.Say(Cat("ostnav-calibrate live camera: connected to ostnav-server at ",
+                       options.session.host, ":", std::to_string(options.session.port)));
+      return RunCameraWizard(session, terminal, options);
+    }
     terminal.Say(Cat("ostnav-calibrate live ", kind, ": connected to ostnav-server at ",
                      options.session.host, ":", std::to_string(options.session.port), "; ",
                      session.Visibility({options.session.tool, options.session.reference})));

@@ -17,6 +17,10 @@
 //   hand-eye a body with markers and tags moved in view of the tracker and a camera: pose pairs
 //            (--tracker ReferenceToTracker, --camera ReferenceTagsToCamA), AX = YB, saves
 //            CamAToTracker and ReferenceTagsToReference                      (hand_eye_wizard.cc)
+//   camera   a calibration board shown to one of the server's cameras at new tilts and in new
+//            image regions (the server captures from its own camera device): intrinsics and
+//            distortion, RMS and per-view errors; saves the camera's intrinsics file
+//            (camera_wizard.cc)
 //
 // Exit codes: 0 accepted and saved; 1 an error (command line, file, server unreachable or
 // refusing a command); 2 the result cannot be accepted (refused capture, poor quality, over the
@@ -63,6 +67,12 @@ struct LiveOptions {
   std::string hand_eye_camera;
   std::optional<double> accept_rotation_deg;
   std::optional<double> accept_translation_mm;
+  // camera: the camera device, the board (calibration/calibration_board.h's text), how many
+  // views, and the limit of the RMS reprojection error.
+  std::string camera_device;
+  std::string board;
+  std::optional<int> views;
+  std::optional<double> accept_rms_px;
 };
 
 // Parses the arguments after `live` (the kind first). Throws WizardUsageError.
@@ -83,6 +93,7 @@ int RunAxisWizard(WizardSession& session, WizardTerminal& terminal, const LiveOp
 int RunPointsWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 int RunSurfaceWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 int RunHandEyeWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
+int RunCameraWizard(WizardSession& session, WizardTerminal& terminal, const LiveOptions& options);
 
 // The last step every wizard shares: a result that is not acceptable is said so (why) and
 // nothing is saved (kNotAcceptable); otherwise the user is asked, and `save` runs only on yes

@@ -1,0 +1,192 @@
+// The camera calibration capture (server/capture/camera_calibration_capture.h) on frames of a
+// chessboard rendered by the simulator's board renderer through a known camera: which views are
+// taken (a new tilt or a new image region) and which are redundant, the coverage, the intrinsics
+// it solves against that camera, and the reasons it refuses.
+#include "server/capture/camera_calibration_capture.h"
+
+#include "core/refused_input.h"
+#include "sim/camera/board_renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+namespace ostnav::server {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+sim::SimCamera TrueCamera() {
+  sim::SimCamera camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.fx = 600;
+  camera.fy = 604;
+  camera.cx = 322.5;
+  camera.cy = 236.0;
+  camera.distortion = {-0.12, 0.08, 0.0, 0.0, 0.0};
+  return camera;
+}
+
+const calibration::BoardSpec& Board() {
+  static const calibration::BoardSpec board = calibration::ParseBoardSpec("chessboard:9x6:25");
+  return board;
+}
+
+// The board (9x6 inner corners of 25 mm, centre at (100, 62.5) in its frame) with its centre at
+// (x, y, z) in the camera frame, tilted by (about_x, about_y) degrees, facing the camera.
+Rigid3 BoardToCamera(double x, double y, double z, double about_x_deg, double about_y_deg) {
+  Rigid3 centre_to_camera =
+      FromRotationVector(Eigen::Vector3d(about_x_deg * kPi / 180, about_y_deg * kPi / 180, 0),
+                         Eigen::Vector3d(x, y, z));
+  Rigid3 board_to_centre = Rigid3::Identity();
+  board_to_centre.translation() = Eigen::Vector3d(-100, -62.5, 0);
+  return centre_to_camera * board_to_centre;
+}
+
+class CameraCaptureTest : public ::testing::Test {
+ protected:
+  CameraImage Render(const Rigid3& board_to_camera, unsigned seed = 1) {
+    sim::RenderOptions options;
+    options.supersampling = 2;
+    options.blur_sigma_px = 0.7;
+    options.noise_sigma_grey = 2;
+    options.seed = seed;
+    const sim::RenderedBoard view = renderer_.Render(board_to_camera, options);
+    CameraImage image;
+    image.width = view.image.width;
+    image.height = view.image.height;
+    image.pixels = view.image.pixels;
+    image.timestamp_s = ++time_s_;
+    return image;
+  }
+  // Hands a frame to the capture and waits until it has been looked at (bounded).
+  void Feed(CameraCalibrationCapture& capture, const CameraImage& image) {
+    capture.OnImage(image);
+    ASSERT_TRUE(capture.WaitIdle(10.0));
+  }
+  CameraCaptureSpec Spec(int views) const {
+    CameraCaptureSpec spec;
+    spec.camera = "CamA";
+    spec.board = Board();
+    spec.wanted_views = views;
+    // A rough guess of the camera, as the server's old intrinsics file would be.
+    spec.guess.fx = spec.guess.fy = 560;
+    spec.guess.cx = 320;
+    spec.guess.cy = 240;
+    return spec;
+  }
+
+  sim::BoardRenderer renderer_{TrueCamera(), Board()};
+  double time_s_ = 0;
+};
+
+// The same pose again is redundant; a 15 degree turn or a shift of a third of the image is new;
+// a 5 degree turn with a small shift is not.
+TEST_F(CameraCaptureTest, TakesOnlyViewsWithANewTiltOrRegion) {
+  CameraCalibrationCapture capture(Spec(15), nullptr);
+  Feed(capture, Render(BoardToCamera(0, 0, 600, 0, 0)));
+  Feed(capture, Render(BoardToCamera(0, 0, 600, 0, 0), 2));
+  CameraCaptureProgress progress = capture.Progress();
+  EXPECT_EQ(progress.frames, 2);
+  EXPECT_EQ(progress.taken, 1);
+  EXPECT_EQ(progress.redundant, 1);
+  EXPECT_TRUE(progress.board_seen);
+
+  Feed(capture, Render(BoardToCamera(0, 0, 600, 15, 0)));      // turned: new
+  Feed(capture, Render(BoardToCamera(10, 5, 600, 20, 0)));     // 5 degrees and 10 mm more: not
+  Feed(capture, Render(BoardToCamera(-130, -90, 600, 0, 0)));  // the top-left region: new
+  progress = capture.Progress();
+  EXPECT_EQ(progress.taken, 3);
+  EXPECT_EQ(progress.redundant, 2);
+  // The tilt spread of the taken views: 15 degrees (the guess's focal length is 7 % off, which
+  // moves the estimated normals by a degree or so).
+  EXPECT_NEAR(progress.tilt_spread_deg, 15.0, 2.0);
+  EXPECT_EQ(progress.coverage[4], 2);  // two views about the centre
+  EXPECT_EQ(progress.coverage[0], 1);  // one in the top-left region
+  EXPECT_EQ(progress.coverage[0] + progress.coverage[4], 3);
+}
+
+// A frame without the board is counted with the detector's reason, and a capture that never saw
+// the board refuses with a message that says so.
+TEST_F(CameraCaptureTest, BoardNeverSeenIsRefusedWithTheReason) {
+  CameraCalibrationCapture capture(Spec(10), nullptr);
+  // The board's back to the camera: the image shows only the background.
+  const Rigid3 away = BoardToCamera(0, 0, 600, 0, 0) *
+                      FromRotationVector(Eigen::Vector3d(0, kPi, 0), Eigen::Vector3d(200, 0, 0));
+  for (int i = 0; i < 3; ++i) Feed(capture, Render(away, static_cast<unsigned>(i + 1)));
+  const CameraCaptureProgress progress = capture.Progress();
+  EXPECT_EQ(progress.frames, 3);
+  EXPECT_EQ(progress.not_found, 3);
+  EXPECT_FALSE(progress.board_seen);
+  EXPECT_NE(progress.last_reason.find("no chessboard of 9x6"), std::string::npos)
+      << progress.last_reason;
+  try {
+    capture.Finish();
+    FAIL() << "a capture without the board must be refused";
+  } catch (const RefusedInput& refused) {
+    const std::string what = refused.what();
+    EXPECT_NE(what.find("the board chessboard:9x6:25 was not found in any of the 3 frames of CamA"),
+              std::string::npos)
+        << what;
+  }
+}
+
+TEST_F(CameraCaptureTest, NoFrameIsRefused) {
+  CameraCalibrationCapture capture(Spec(10), nullptr);
+  EXPECT_THROW(
+      {
+        try {
+          capture.Finish();
+        } catch (const RefusedInput& refused) {
+          EXPECT_NE(std::string(refused.what()).find("no frame arrived from camera CamA"),
+                    std::string::npos);
+          throw;
+        }
+      },
+      RefusedInput);
+}
+
+// Twelve views at new tilts and regions: the solved camera is the renderer's within the
+// tolerances below, and each view is written as a PNG for offline use.
+TEST_F(CameraCaptureTest, SolvesTheRenderedCamera) {
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / "ostnav_camera_capture_test_views";
+  std::filesystem::remove_all(folder);
+  CameraCaptureSpec spec = Spec(12);
+  spec.images_folder = folder;
+  CameraCalibrationCapture capture(spec, nullptr);
+  const double xs[3] = {-95, 0, 95}, ys[3] = {-60, 0, 60};
+  const double tilts[8][2] = {{30, 0},  {0, 30},   {-30, 0},  {0, -30},
+                              {25, 25}, {-25, 25}, {25, -25}, {-25, -25}};
+  for (int i = 0; i < 16 && !capture.Progress().complete(); ++i) {
+    const int cell = (i * 4) % 9;
+    Feed(capture, Render(BoardToCamera(xs[cell % 3], ys[cell / 3], i % 2 == 0 ? 680 : 560,
+                                       tilts[i % 8][0], tilts[i % 8][1]),
+                         static_cast<unsigned>(i + 1)));
+  }
+  ASSERT_TRUE(capture.Progress().complete());
+  const CameraCaptureResult result = capture.Finish();
+  const calibration::PinholeCamera& k = result.calibration.camera;
+  EXPECT_EQ(result.width, 640);
+  EXPECT_EQ(result.height, 480);
+  EXPECT_TRUE(result.acceptable);
+  EXPECT_LT(result.calibration.rms_px, 0.3);
+  EXPECT_NEAR(k.fx, 600, 3.0);
+  EXPECT_NEAR(k.fy, 604, 3.0);
+  EXPECT_NEAR(k.cx, 322.5, 2.0);
+  EXPECT_NEAR(k.cy, 236.0, 2.0);
+  ASSERT_EQ(k.distortion.size(), 5u);
+  // k1 trades with k2 and k3 outside the region the boards covered: within 0.03.
+  EXPECT_NEAR(k.distortion[0], -0.12, 0.03);
+  EXPECT_GE(result.calibration.tilt_spread_deg, 40.0);
+  for (int i = 1; i <= 12; ++i) {
+    const std::string name = i < 10 ? "view_0" + std::to_string(i) : "view_" + std::to_string(i);
+    EXPECT_TRUE(std::filesystem::exists(folder / (name + ".png"))) << name;
+  }
+  std::filesystem::remove_all(folder);
+}
+
+}  // namespace
+}  // namespace ostnav::server
