@@ -1,25 +1,32 @@
 // `ostnav-verify --live` driven by script, no human: a real ostnav-server process on the virtual
-// operating room (the simulated Vega it starts itself), the accuracy block 1.55 m in front of it
-// with the patient reference beside it, and a stylus that goes round the holes the wizard asks
-// for, holding its tip in each for 1.4 s while the shaft rocks (the hands-free landmark rule
-// needs the shaft to pivot, so this is a recorded hand path rather than a fixed-orientation
-// touch_points motion). The stylus's tip calibration is the truth; the block's registration is
-// the truth moved by a known small rigid error, so every hole has a known true error, different
+// operating room (the simulated Vega, ostnav-sim, that it starts itself), the accuracy block
+// 1.55 m in front of it with the patient reference beside it, and a stylus that goes round the
+// holes of the plan in the order the wizard asks for them (the simulator's touch_tour motion,
+// sim/touch_tour.h): into each target hole, where the tip stays while the shaft rocks (the
+// hands-free landmark rule), then into each through hole, where the stylus stays still along the
+// hole's axis, with dwell times just over the wizard's --dwell-s. The tour waits a few seconds
+// first and then loops, so a wizard that starts late still sees every hole in order.
+// The stylus's tip calibration is the truth; the block's registration is the truth moved by a
+// known small rigid error, so every hole has a known true distance or angular error, different
 // from hole to hole, which the report must give.
+#include "calibration/axis_calibration.h"
 #include "core/rigid_transform.h"
-#include "core/sequence_file.h"
 #include "core/tcp.h"
 #include "core/transform_repository.h"
 #include "preop/accuracy_block.h"
 #include "verify/live_touches.h"
+#include "verify/s1_plan.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include <Eigen/Geometry>
 
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -40,12 +47,21 @@ namespace fs = std::filesystem;
 const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
 const std::string kRoms = std::string(OSTNAV_SHARED_DIR) + "/data/plus/NdiToolDefinitions/";
 const char* kSecret = "verify live test secret";
-constexpr int kHoles = 6;
 // The simulated stylus's tip in its marker frame.
 const Eigen::Vector3d kTipInStylus(12.5, -4.0, -158.0);
 // The reference, static 1.5 m in front of the Vega (as in wizard_live_test.cc).
 const Rigid3 kReferenceToTracker = FromRotationVector(Eigen::Vector3d(0, -1.5707963267948966, 0),
                                                       Eigen::Vector3d(-40, -60, -1500));
+// The tour's pace: the wizard takes a still stylus after kDwellS (--dwell-s); the stylus stays
+// a little longer in each hole, and moves between holes in kMoveS.
+constexpr double kDwellS = 0.4;
+constexpr double kTargetStopS = 0.6;
+constexpr double kThroughStopS = 0.55;
+constexpr double kMoveS = 0.3;
+constexpr double kWaitS = 4.0;  // before the first hole (the server and the wizard start)
+// How deep the stylus goes into a through hole.
+constexpr double kThroughDepthMm = 6.0;
+
 // The block (its frame is the image frame): its top towards the tracker, turned a little, its
 // centre (90, 75, 16) about 1.55 m away.
 Rigid3 BlockToTracker() {
@@ -55,7 +71,8 @@ Rigid3 BlockToTracker() {
   return pose;
 }
 // The registration's error, in the block frame: 0.6 degrees about an axis through the block's
-// centre and 0.3 mm sideways, so the true error differs from hole to hole (0.3 to 1 mm).
+// centre and 0.3 mm sideways, so the true error differs from hole to hole (0.3 to 1 mm, and 0.5
+// to 0.6 degrees with the through holes' tilts).
 Rigid3 RegistrationError() {
   const Eigen::Vector3d centre(90, 75, 16);
   const Eigen::Matrix3d r =
@@ -91,59 +108,33 @@ std::string JsonPose(const Rigid3& pose) {
          Json3(angle_axis.axis() * angle_axis.angle() * 180 / M_PI) + "}";
 }
 
-// The technician's hand at 100 Hz: slides the tip from hole to hole 10 mm above the block, and
-// holds it in each hole while the shaft rocks 12 degrees either way (twice).
-class HandPath {
- public:
-  void Touch(const Eigen::Vector3d& tip, double dwell_s) {
-    for (double t = 0; t < dwell_s; t += kStep) {
-      const double rock = 12.0 * M_PI / 180 * std::sin(4 * M_PI * t / dwell_s);
-      Add(tip, Eigen::AngleAxisd(rock, Eigen::Vector3d::UnitX()).matrix() * Orientation());
-    }
+// The touch_tour motion of the plan: each target hole touched with the shaft 10 degrees off the
+// hole's axis and rocking 12 degrees, each through hole entered along its axis.
+std::string TourMotion(const preop::AccuracyBlock& block, const verify::LivePlan& plan) {
+  std::string stops;
+  auto add = [&](const Eigen::Vector3d& tip_in_block, const Eigen::Vector3d& shaft_in_block,
+                 double dwell_s, double rock_deg) {
+    const Eigen::Vector3d tip = BlockToTracker() * tip_in_block;
+    const Eigen::Vector3d shaft = BlockToTracker().linear() * shaft_in_block;
+    if (!stops.empty()) stops += ",\n";
+    stops += "{\"point_mm\": " + Json3(tip) + ", \"shaft\": " + Json3(shaft) +
+             ", \"dwell_s\": " + std::to_string(dwell_s) +
+             ", \"rock_deg\": " + std::to_string(rock_deg) + "}";
+  };
+  for (int id : plan.target_hole_ids) {
+    const preop::BlockHole& hole = verify::HoleById(block, id);
+    const Eigen::Vector3d tilted =
+        Eigen::AngleAxisd(10 * M_PI / 180, Eigen::Vector3d(1, 1, 0).normalized()) * hole.axis;
+    add(hole.position_mm, tilted, kTargetStopS, 12);
   }
-  void Slide(const Eigen::Vector3d& to, double speed_mm_s) {
-    const Eigen::Vector3d from = tips_.empty() ? to : tips_.back();
-    const Eigen::Vector3d lift = BlockToTracker().linear() * Eigen::Vector3d(0, 0, 10);
-    const std::vector<Eigen::Vector3d> path = {from + lift, to + lift, to};
-    Eigen::Vector3d at = from;
-    for (const Eigen::Vector3d& next : path) {
-      const int steps =
-          std::max(1, static_cast<int>(std::ceil((next - at).norm() / (speed_mm_s * kStep))));
-      for (int s = 1; s <= steps; ++s) {
-        const double f = static_cast<double>(s) / steps;
-        Add((1 - f) * at + f * next, Orientation());
-      }
-      at = next;
-    }
+  for (int id : plan.axis_hole_ids) {
+    const preop::BlockHole& hole = verify::HoleById(block, id);
+    add(hole.position_mm - kThroughDepthMm * hole.axis, hole.axis, kThroughStopS, 0);
   }
-  void Write(const fs::path& path) const {
-    Sequence sequence;
-    for (std::size_t i = 0; i < poses_.size(); ++i) {
-      SequenceFrame frame;
-      frame.timestamp_s = static_cast<double>(i) * kStep;
-      frame.frame_number = static_cast<std::int64_t>(i);
-      frame.transforms.push_back({"StylusToTracker", poses_[i].matrix(), PoseStatus::kOk});
-      sequence.frames.push_back(std::move(frame));
-    }
-    WriteSequenceFile(path, sequence);
-  }
-
- private:
-  static constexpr double kStep = 0.01;
-  // The shaft towards the tracker, tilted.
-  static Eigen::Matrix3d Orientation() {
-    return Eigen::AngleAxisd(0.2, Eigen::Vector3d(1, 1, 0).normalized()).matrix();
-  }
-  void Add(const Eigen::Vector3d& tip, const Eigen::Matrix3d& rotation) {
-    Rigid3 pose = Rigid3::Identity();
-    pose.linear() = rotation;
-    pose.translation() = tip - rotation * kTipInStylus;
-    tips_.push_back(tip);
-    poses_.push_back(pose);
-  }
-  std::vector<Eigen::Vector3d> tips_;
-  std::vector<Rigid3> poses_;
-};
+  return "{\"type\": \"touch_tour\", \"tip_mm\": " + Json3(kTipInStylus) +
+         ", \"move_s\": " + std::to_string(kMoveS) + ", \"start_s\": " + std::to_string(kWaitS) +
+         ", \"lift_mm\": 10, \"loop\": true, \"stops\": [\n" + stops + "]}";
+}
 
 struct Outcome {
   int exit_code = -1;
@@ -159,11 +150,6 @@ class VerifyLive : public ::testing::Test {
            ("ostnav_verify_live_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
     fs::create_directories(dir_ / "calibrations");
     WriteFile(dir_ / "secret.txt", std::string(kSecret) + "\n");
-    TransformRepository tip;
-    Rigid3 tip_to_stylus = Rigid3::Identity();
-    tip_to_stylus.translation() = kTipInStylus;
-    tip.SetStatic("StylusTipToStylus", tip_to_stylus);
-    tip.SaveStatic(dir_ / "calibrations" / "StylusTipToStylus.json", "the truth");
     // The registration the points wizard would have saved, with its known error.
     TransformRepository registration;
     registration.SetStatic("ReferenceToImage",
@@ -176,6 +162,16 @@ class VerifyLive : public ::testing::Test {
   }
 
   fs::path Path(const std::string& name) const { return dir_ / name; }
+
+  // StylusTipToStylus as the pivot and axis wizards would have saved it: the true tip moved by
+  // `tip_error_mm` (stylus frame), -Z along the true shaft (from the tip to the marker origin).
+  void WriteTipCalibration(const Eigen::Vector3d& tip_error_mm) const {
+    TransformRepository tip;
+    tip.SetStatic("StylusTipToStylus",
+                  calibration::TipToToolFromPivotAndAxis(kTipInStylus + tip_error_mm,
+                                                         -kTipInStylus.normalized()));
+    tip.SaveStatic(dir_ / "calibrations" / "StylusTipToStylus.json", "the truth");
+  }
 
   void StartServer(const std::string& stylus_motion) {
     WriteFile(Path("scenario.json"), R"({
@@ -254,7 +250,7 @@ class VerifyLive : public ::testing::Test {
   // ostnav-verify --live with `arguments`, bounded by `timeout` (coreutils).
   Outcome Verify(const std::string& arguments) const {
     const std::string out = Path("verify.out").string(), err = Path("verify.err").string();
-    const std::string command = "timeout 120 " + kBin + "ostnav-verify --live --secret-file " +
+    const std::string command = "timeout 150 " + kBin + "ostnav-verify --live --secret-file " +
                                 Path("secret.txt").string() + " " + arguments + " > " + out +
                                 " 2> " + err + " < /dev/null";
     const int status = std::system(command.c_str());
@@ -270,72 +266,113 @@ class VerifyLive : public ::testing::Test {
   int port_ = 0;
 };
 
-// The holes the wizard asks for are touched (the hand goes round them three times, so whenever
-// the session starts it sees each once); each reported error is the true one within 0.15 mm (a
-// landmark averages about a second of 60 Hz poses at the Vega's 0.12 mm marker noise: a few
-// hundredths of a millimetre), the mean within 0.08 mm, and the report's files are written.
-TEST_F(VerifyLive, ReportsEachTouchedHoleWithItsTrueError) {
-  const preop::AccuracyBlock block = preop::DesignAccuracyBlock(1);
-  const std::vector<int> plan = verify::PlanLiveHoles(block, kHoles);
-  std::map<int, Eigen::Vector3d> hole_in_block;
-  for (const preop::BlockHole& hole : block.holes) hole_in_block[hole.id] = hole.position_mm;
-  HandPath hand;
-  for (int cycle = 0; cycle < 3; ++cycle) {
-    for (int id : plan) {
-      const Eigen::Vector3d tip = BlockToTracker() * hole_in_block.at(id);
-      hand.Slide(tip, 150.0);
-      hand.Touch(tip, 1.4);
-    }
-  }
-  hand.Write(Path("touches.igs.mha"));
-  StartServer(R"({"type": "recorded", "file": ")" + Path("touches.igs.mha").string() +
-              R"(", "transform": "StylusToTracker"})");
+std::string LiveArguments(int port, const fs::path& registration, const fs::path& report, int holes,
+                          int through) {
+  return "--server 127.0.0.1:" + std::to_string(port) + " --registration " + registration.string() +
+         " --holes " + std::to_string(holes) + " --through-holes " + std::to_string(through) +
+         " --dwell-s " + std::to_string(kDwellS) + " --out " + report.string() +
+         " --timeout-s 90 --max-mean-distance-mm 1.5 --max-mean-angle-deg 1.0 --json";
+}
 
-  const Outcome o = Verify("--server 127.0.0.1:" + std::to_string(port_) + " --registration " +
-                           Path("ReferenceToImage.json").string() + " --holes " +
-                           std::to_string(kHoles) + " --out " + Path("report").string() +
-                           " --timeout-s 60 --max-mean-distance-mm 1.5 --json");
+// 20 target holes touched and 6 through holes entered, in the order asked: each reported
+// distance error is the true one within 0.15 mm and each angular error within 0.15 degrees (a
+// measurement averages 0.4 s of 60 Hz poses at the Vega's 0.12 mm marker noise), the means
+// within 0.08 mm and 0.08 degrees, and the report's files are written.
+TEST_F(VerifyLive, MeasuresTargetAndThroughHolesWithTheirTrueErrors) {
+  constexpr int kTargets = 20, kThrough = 6;
+  const preop::AccuracyBlock block = preop::DesignAccuracyBlock(1);
+  const verify::LivePlan plan = verify::PlanLiveSession(block, kTargets, kThrough);
+  WriteTipCalibration(Eigen::Vector3d::Zero());
+  StartServer(TourMotion(block, plan));
+
+  const Outcome o = Verify(
+      LiveArguments(port_, Path("ReferenceToImage.json"), Path("report"), kTargets, kThrough));
   ASSERT_EQ(o.exit_code, 0) << o.out << o.err;
-  EXPECT_NE(o.err.find("first: hole " + std::to_string(plan.front())), std::string::npos) << o.err;
+  std::cout << "[ wizard   ] " << std::count(o.err.begin(), o.err.end(), '\n')
+            << " lines; the first ones:\n"
+            << o.err.substr(0, 1500) << "\n";
+  EXPECT_NE(o.err.find("first: hole " + std::to_string(plan.target_hole_ids.front())),
+            std::string::npos)
+      << o.err;
+  EXPECT_NE(o.err.find("next: through hole " + std::to_string(plan.axis_hole_ids.front())),
+            std::string::npos)
+      << o.err;
   EXPECT_NE(o.err.find("running mean"), std::string::npos) << o.err;
-  EXPECT_NE(o.err.find("next: hole"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("Stylus OK  Reference OK"), std::string::npos) << o.err;
 
   const nlohmann::json summary = nlohmann::json::parse(o.out);
-  ASSERT_EQ(summary["live"]["holes_touched"], kHoles) << o.out;
+  ASSERT_EQ(summary["live"]["holes_measured"], kTargets + kThrough) << o.out;
   EXPECT_TRUE(summary["live"]["untouched"].empty());
   EXPECT_EQ(summary["live"]["far_touches"], 0);
   EXPECT_TRUE(summary["acceptance"]["passed"].get<bool>());
-  double sum_true = 0;
+  double sum_distance = 0, sum_angle = 0;
   std::map<int, bool> seen;
-  for (const nlohmann::json& touch : summary["live"]["touches"]) {
-    const int id = touch["hole_id"];
+  for (const nlohmann::json& m : summary["live"]["measurements"]) {
+    const int id = m["hole_id"];
     seen[id] = true;
-    const Eigen::Vector3d p = hole_in_block.at(id);
-    const double true_mm = (RegistrationError() * p - p).norm();
-    const double reported_mm = touch["error_mm"];
-    sum_true += true_mm;
-    EXPECT_NEAR(reported_mm, true_mm, 0.15) << "hole " << id;
-    std::cout << "[ measured ] hole " << id << ": reported " << reported_mm << " mm, true "
-              << true_mm << " mm\n";
+    EXPECT_EQ(m["outcome"], "counted") << id;
+    const preop::BlockHole& hole = verify::HoleById(block, id);
+    if (hole.kind == preop::HoleKind::kTaper) {
+      const double true_mm = (RegistrationError() * hole.position_mm - hole.position_mm).norm();
+      const double reported_mm = m["error_mm"];
+      sum_distance += true_mm;
+      EXPECT_NEAR(reported_mm, true_mm, 0.15) << "hole " << id;
+      std::cout << "[ measured ] hole " << id << ": reported " << reported_mm << " mm, true "
+                << true_mm << " mm\n";
+    } else {
+      const Eigen::Vector3d moved = RegistrationError().linear() * hole.axis;
+      const double true_deg = std::acos(std::min(1.0, moved.dot(hole.axis))) * 180 / M_PI;
+      const double reported_deg = m["angle_error_deg"];
+      sum_angle += true_deg;
+      EXPECT_NEAR(reported_deg, true_deg, 0.15) << "through hole " << id;
+      std::cout << "[ measured ] through hole " << id << ": reported " << reported_deg
+                << " deg, true " << true_deg << " deg\n";
+    }
   }
-  EXPECT_EQ(seen.size(), static_cast<std::size_t>(kHoles));
-  for (int id : plan) EXPECT_TRUE(seen.count(id)) << "hole " << id;
-  EXPECT_NEAR(summary["mean_distance_mm"].get<double>(), sum_true / kHoles, 0.08);
-  std::cout << "[ measured ] mean: reported " << summary["mean_distance_mm"].get<double>()
-            << " mm, true " << sum_true / kHoles << " mm\n";
+  EXPECT_EQ(seen.size(), static_cast<std::size_t>(kTargets + kThrough));
+  EXPECT_NEAR(summary["mean_distance_mm"].get<double>(), sum_distance / kTargets, 0.08);
+  EXPECT_NEAR(summary["mean_angle_deg"].get<double>(), sum_angle / kThrough, 0.08);
+  std::cout << "[ measured ] mean distance: reported " << summary["mean_distance_mm"].get<double>()
+            << " mm, true " << sum_distance / kTargets << " mm; mean angle: reported "
+            << summary["mean_angle_deg"].get<double>() << " deg, true " << sum_angle / kThrough
+            << " deg\n";
   // The same report as --simulate: every hole in holes.csv, the summary, the page.
   EXPECT_TRUE(fs::exists(Path("report/report.html")));
   const nlohmann::json written = nlohmann::json::parse(ReadFile(Path("report/summary.json")));
   EXPECT_NEAR(written["mean_distance_mm"].get<double>(), summary["mean_distance_mm"].get<double>(),
               1e-9);
+  EXPECT_NEAR(written["mean_angle_deg"].get<double>(), summary["mean_angle_deg"].get<double>(),
+              1e-9);
   const std::string csv = ReadFile(Path("report/holes.csv"));
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), kHoles + 1) << csv;
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), kTargets + kThrough + 1) << csv;
+}
+
+// A tip calibration 2 mm off (a broken pivot, on purpose): every hole is still taken (2 mm is
+// within the gate), but the mean distance error is about 2 mm, over the limit: exit 2, FAILED.
+TEST_F(VerifyLive, ATwoMillimetreTipErrorFailsTheVerification) {
+  constexpr int kTargets = 6;
+  const preop::AccuracyBlock block = preop::DesignAccuracyBlock(1);
+  const verify::LivePlan plan = verify::PlanLiveSession(block, kTargets, 0);
+  WriteTipCalibration(Eigen::Vector3d(2.0, 0, 0));
+  StartServer(TourMotion(block, plan));
+
+  const Outcome o =
+      Verify(LiveArguments(port_, Path("ReferenceToImage.json"), Path("report"), kTargets, 0));
+  ASSERT_EQ(o.exit_code, 2) << o.out << o.err;
+  const nlohmann::json summary = nlohmann::json::parse(o.out);
+  EXPECT_EQ(summary["live"]["holes_measured"], kTargets) << o.out;
+  EXPECT_FALSE(summary["acceptance"]["passed"].get<bool>());
+  const double mean_mm = summary["mean_distance_mm"].get<double>();
+  EXPECT_GT(mean_mm, 1.5);
+  EXPECT_LT(mean_mm, 3.2);
+  EXPECT_NE(o.err.find("FAILED"), std::string::npos) << o.err;
+  std::cout << "[ measured ] with the tip 2 mm off: mean distance error " << mean_mm << " mm\n";
 }
 
 // No server at the address: exit 1, saying which address could not be reached; a registration
 // file without ReferenceToImage: exit 2 naming the file, before any connection.
 TEST_F(VerifyLive, MissingServerAndWrongRegistrationAreErrors) {
+  WriteTipCalibration(Eigen::Vector3d::Zero());  // a file without ReferenceToImage
   int free_port = 0;
   {
     TcpListener probe(0);
@@ -343,7 +380,7 @@ TEST_F(VerifyLive, MissingServerAndWrongRegistrationAreErrors) {
   }
   const Outcome missing = Verify("--server 127.0.0.1:" + std::to_string(free_port) +
                                  " --registration " + Path("ReferenceToImage.json").string() +
-                                 " --holes 6 --out " + Path("report").string());
+                                 " --holes 6 --through-holes 0 --out " + Path("report").string());
   EXPECT_EQ(missing.exit_code, 1) << missing.out << missing.err;
   EXPECT_NE(
       missing.err.find("cannot connect to ostnav-server at 127.0.0.1:" + std::to_string(free_port)),

@@ -1,22 +1,29 @@
 #pragma once
-// `ostnav-verify --live`: the accuracy-block verification with a real tracker, through a running
-// ostnav-server (issue 9). The stylus is calibrated (the server applies StylusTipToStylus) and
-// the block registered (the registration file the points or surface wizard saved, holding
-// ReferenceToImage or ImageToReference). The wizard tells which hole of the block to touch next,
-// by id, region and position; the technician holds the tip still in it for a second while
-// rocking the shaft (the server's hands-free landmark capture); each touch is paired with its
-// hole (verify/live_touches.h) and its distance error shown with the progress and the running
-// error. At the end: the per-region table and the same report as --simulate (holes.csv,
-// summary.json, report.html; verify/accuracy_report.h) for the holes touched.
+// `ostnav-verify --live`: the S1 accuracy-block verification with a real tracker, through a
+// running ostnav-server (issue 9). The stylus is pivot- and axis-calibrated (the server applies
+// StylusTipToStylus and streams StylusTipToReference) and the block registered (the
+// registration file the points or surface wizard saved, holding ReferenceToImage or
+// ImageToReference). The wizard asks for one hole at a time, by id, region and position:
+//  - the target (taper) holes first: the tip held still in the hole for a moment while the
+//    shaft rocks (the hands-free landmark rule of calibration/landmark_detector.h) gives the
+//    distance error;
+//  - then the through holes: the stylus slid into the hole and held still (verify/shaft_dwell.h)
+//    gives the angular error, the shaft (the tip frame's -Z) against the hole's axis.
+// Each still stylus is judged against the hole asked for (verify/live_touches.h: counted, in
+// another hole, far, or elsewhere), with the progress and the running errors. Holes 9 mm apart
+// can be told apart: the hole asked for is the one expected. At the end: the per-region table of
+// S1 and the same report as --simulate (holes.csv, summary.json, report.html;
+// verify/accuracy_report.h) for the holes measured.
 //
-//   ostnav-verify --live --server H:P --secret-file F --registration REG.json --out DIR
-//                 [--tool Stylus] [--reference Reference] [--image-frame Image] [--holes 20]
-//                 [--tip-radius-mm 0] [--gate-mm 5] [--timeout-s 600]
-//                 [--max-mean-distance-mm 0.5] [--json]
+//   ostnav-verify --live --server H:P --registration REG.json --out DIR [--secret-file F]
+//                 [--tool Stylus] [--reference Reference] [--image-frame Image]
+//                 [--holes 100] [--through-holes 30] [--dwell-s 1] [--tip-radius-mm 0]
+//                 [--gate-mm 5] [--far-gate-mm 20] [--timeout-s 1800]
+//                 [--max-mean-distance-mm 0.5] [--max-mean-angle-deg 0.6] [--json]
 //
-// Exit codes: 0 every hole touched and the mean distance error within the limit; 2 refused input
-// (command line, registration file) or a verification that failed (over the limit, holes not
-// touched); 1 other errors (the server unreachable or refusing a command).
+// Exit codes: 0 every hole measured and the mean errors within the limits; 2 refused input
+// (command line, registration file) or a verification that failed (over a limit, holes not
+// measured); 1 other errors (the server unreachable, not streaming the tip).
 
 #include <iosfwd>
 #include <string>

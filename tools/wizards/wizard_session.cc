@@ -114,6 +114,12 @@ void WizardSession::WaitForStream(double timeout_s) const {
   }
 }
 
+std::optional<igtl::LatestTransform> WizardSession::WaitForTransform(const std::string& name,
+                                                                     std::uint64_t after_count,
+                                                                     double timeout_s) const {
+  return client_.WaitForTransform(name, after_count, timeout_s);
+}
+
 server::CommandReply WizardSession::Send(const std::string& xml) {
   igtl::Command command;
   command.id = next_id_++;

@@ -48,6 +48,12 @@ class WizardSession {
   // visibility line is about the tools, not about a stream not yet started.
   void WaitForStream(double timeout_s) const;
 
+  // The streamed transform `name` once more than `after_count` have arrived under it (at most
+  // timeout_s; nullopt then): for wizards that follow every pose (ostnav-verify --live).
+  std::optional<igtl::LatestTransform> WaitForTransform(const std::string& name,
+                                                        std::uint64_t after_count,
+                                                        double timeout_s) const;
+
   // Sends the command XML with the secret; returns the reply (false ones too). Throws
   // WizardError when no reply comes in time or the reply is not a command reply.
   server::CommandReply Send(const std::string& xml);
