@@ -3,7 +3,7 @@
 #   make build     configure and build (Release) into build/, programs into build/bin/
 #   make test      deps + build + every test through ctest
 #   make demo      deps + build + run the main job on the virtual operating room
-#                  (DEMO_SECONDS=N bounds its live parts, DEMO_STEPS=5,6 runs only some steps)
+#                  (DEMO_SECONDS=N bounds its live parts, DEMO_STEPS=3,5 runs only some steps)
 #   make bench     deps + build + run the benchmarks, JSON results into build/bench-results/
 #   make format / make format-check   clang-format the sources / check they are formatted
 #   make fuzz      libFuzzer (clang) on the NDI reply decoders for 60 s

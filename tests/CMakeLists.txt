@@ -141,6 +141,8 @@ if(TARGET ostnav-server AND TARGET ostnav-sim AND TARGET ostnav-verify)
   add_executable(demo_tests tools/demo/demo_test.cc)
   target_link_libraries(demo_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest
     GTest::gtest_main Threads::Threads)
+  # The live session's results against the scenario's truth, and the HMD snapshot's pixels.
+  target_link_libraries(demo_tests PRIVATE Eigen3::Eigen opencv_core opencv_imgcodecs)
   target_compile_definitions(demo_tests PRIVATE
     OSTNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OSTNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
   foreach(program ostnav-config ostnav-seq ostnav-sim-record ostnav-calibrate ostnav-ndi

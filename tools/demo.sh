@@ -1,24 +1,34 @@
 #!/usr/bin/env bash
 # make demo: runs ostnav on the virtual operating room, step by step, and says where its outputs
-# are. A step whose program is not built is skipped with a note. DEMO_SECONDS (default 10)
-# bounds the live parts; DEMO_STEPS (e.g. "5,6") runs only those steps; Ctrl-C (or SIGTERM) stops everything cleanly: every program started
-# here is stopped (SIGTERM, SIGKILL after 3 s) and waited for, so none is left behind.
+# are. A step whose program is not built is skipped with a note. DEMO_STEPS (e.g. "3,5") runs only
+# those steps. Ctrl-C (or SIGTERM) stops everything cleanly: every program started here is
+# stopped (SIGTERM, SIGKILL after 3 s) and waited for, so none is left behind.
 #
 #   tools/demo.sh [BUILD_DIR]      (make demo runs it on build/)
 #
-# Outputs in BUILD_DIR/demo/: recordings and calibrations of step 3, the simulator's ground
-# truth, the server's log, the HMD client's snapshots (snapshots/left.png, right.png,
-# side_by_side.png) and the accuracy report (verify/report.html, summary.json, holes.csv,
-# astm.csv).
+# Step 3 is a scripted surgical session against the running server: the simulator's stylus
+# follows configs/sim/demo-session.json (pivot in a divot, spin about its shaft, touch the
+# phantom's fiducial screws twice, sweep the skin, go down the plan's trajectory to its target),
+# and the live wizards calibrate and register on it in turn, each accepted result saved through
+# the server and in force for the next. The script takes about 41 s of simulated time; DEMO_SECONDS
+# (default 10) bounds the live parts after it (navigation with the HMD client and the status line,
+# and the hybrid room of step 4).
+#
+# Outputs in BUILD_DIR/demo/: the session's working copy (session/: its config, the calibrations
+# the wizards saved with their earlier versions, the captures, the HMD scene with the accepted
+# registration), the server's log, the HMD client's snapshots at the target (snapshots/left.png,
+# right.png, side_by_side.png) and the accuracy report (verify/report.html, summary.json,
+# holes.csv, astm.csv).
 set -euo pipefail
 build=${1:-build}
 bin="$build/bin"
 root="$(cd "$(dirname "$0")/.." && pwd)"
-shared="$root/../shared"
+shared="$(cd "$root/.." && pwd)/shared"
 out="$build/demo"
 mkdir -p "$out"
 snapshots="$out/snapshots"
 report="$out/verify"
+session="$out/session"
 seconds=${DEMO_SECONDS:-10}
 case "$seconds" in
   '' | *[!0-9]*)
@@ -63,6 +73,14 @@ finish() {
   kill -0 "$pid" 2>/dev/null && kill -TERM "$pid" 2>/dev/null
   wait "$pid" 2>/dev/null
 }
+# Runs a program in the background and waits for it, so Ctrl-C reaches the trap at once (and
+# the trap stops the program); returns its exit code.
+run() {
+  start "$@"
+  local rc=0
+  wait "$!" || rc=$?
+  return "$rc"
+}
 interrupted() {
   trap - INT TERM
   printf '\ndemo: interrupted: stopping everything it started\n'
@@ -85,10 +103,39 @@ wait_for_port() {
   done
   return 1
 }
+now_ms() { date +%s%3N; }
+
+# The scripted session's clock: the simulator's scenario time 0 is when it starts serving, which
+# the server logs ("YYYY-mm-dd HH:MM:SS.mmm [info] simulator started ..."). Waits (at most 10 s)
+# for that line in $1 and prints it in ms since the epoch.
+scenario_start_ms() {
+  local _ line
+  for _ in $(seq 100); do
+    line=$(grep -m1 'simulator started' "$1" 2>/dev/null || true)
+    if [ -n "$line" ]; then
+      date -d "$(cut -c1-23 <<< "$line")" +%s%3N
+      return 0
+    fi
+    sleep 0.1
+  done
+  return 1
+}
+# Sleeps until the scripted stylus reaches scenario time $1 (ms); says so when already past it.
+until_scenario_ms() {
+  local wait_ms=$((t0_ms + $1 - $(now_ms)))
+  if [ "$wait_ms" -gt 0 ]; then
+    sleep "$((wait_ms / 1000)).$(printf '%03d' $((wait_ms % 1000)))"
+  elif [ "$wait_ms" -lt -1000 ]; then
+    echo "(the session is $((-wait_ms)) ms behind the scripted stylus)"
+  fi
+}
 
 if want 1; then
-step "1. The device set of the virtual operating room (configs/demo-hybrid.json: a simulated Polaris and two AprilTag cameras, fused)"
-if have ostnav-config; then "$bin/ostnav-config" check "$root/configs/demo-hybrid.json"; fi
+step "1. The device sets of the virtual operating room: configs/demo-live.json (the scripted session: a simulated Polaris Vicra, its stylus and the patient's reference) and configs/demo-hybrid.json (the Polaris and two AprilTag cameras, fused)"
+if have ostnav-config; then
+  "$bin/ostnav-config" check "$root/configs/demo-live.json"
+  "$bin/ostnav-config" check "$root/configs/demo-hybrid.json"
+fi
 
 fi
 if want 2; then
@@ -99,65 +146,79 @@ fi
 
 fi
 if want 3; then
-step "3. Calibrations: pivot and axis of a simulated stylus (0.25 mm Vicra-like noise)"
-if have ostnav-sim-record && have ostnav-calibrate; then
-  "$bin/ostnav-sim-record" pivot --out "$out/pivot.igs.mha" --noise-mm 0.25 --frames 600 \
-    --seed 1 --truth "$out/pivot-truth.json"
-  "$bin/ostnav-calibrate" pivot --recording "$out/pivot.igs.mha" --tool StylusToTracker \
-    --reference ReferenceToTracker
-  echo "ground truth: $(tr -d ' \n' < "$out/pivot-truth.json" | cut -c1-160)..."
-  "$bin/ostnav-sim-record" spin --out "$out/spin.igs.mha" --noise-mm 0.25 --frames 300 --seed 2 \
-    --truth "$out/spin-truth.json"
-  "$bin/ostnav-calibrate" axis --recording "$out/spin.igs.mha" --tool StylusToTracker \
-    --reference ReferenceToTracker --pivot-recording "$out/pivot.igs.mha"
-  echo "ground truth: $(tr -d ' \n' < "$out/spin-truth.json" | cut -c1-160)..."
-  step "3b. The PLUS sweep recording is not a pivot: ostnav refuses a confident tip"
-  "$bin/ostnav-calibrate" pivot \
-    --recording "$shared/data/plus/TestImages/ReferenceToRASCalibration.igs.mha" \
-    --tool StylusToTracker --reference ReferenceToTracker || echo "(exit code $?: refused, as it should be)"
-else
-  echo "(ostnav-calibrate is not built yet)"
-fi
-
-fi
-if want 4; then
-step "4. The NDI driver tracking the simulated Polaris over TCP (Combined API, BX replies) for ${seconds} s"
-if have ostnav-sim && have ostnav-ndi; then
-  start "$bin/ostnav-sim" ndi --tcp 127.0.0.1:8765 --seconds $((seconds + 5)) \
-    --truth "$out/truth.igs.mha" > "$out/sim.log" 2>&1
-  sim_pid=$!
-  wait_for_port 8765 || echo "(the simulator did not start listening; its log: $out/sim.log)"
-  "$bin/ostnav-ndi" track --config "$root/configs/demo.json" --seconds "$seconds"
-  kill -INT "$sim_pid" 2>/dev/null || true
-  finish "$sim_pid" 5 || true
-  echo "the simulator's ground truth is in $out/truth.igs.mha ($("$bin/ostnav-seq" info "$out/truth.igs.mha" | head -1))"
-else
-  echo "(ostnav-sim or ostnav-ndi is not built yet)"
-fi
-
-fi
-if want 5; then
-rm -rf "$snapshots"
-step "5. The session for ${seconds} s: the tracking server on the virtual operating room (it starts the simulator: a Polaris and two cameras rendering the tags on the reference and the stylus, fused by covariance), the HMD client drawing the scene for both eyes, and the live status"
-if have ostnav-server && have ostnav-sim; then
-  # stdout: the address, the published transforms and a health line every 5 s; the log to a file.
-  start "$bin/ostnav-server" --config "$root/configs/demo-hybrid.json" --duration $((seconds + 10)) \
-    > "$out/server.out" 2> "$out/server.log"
+rm -rf "$snapshots" "$session"
+step "3. The scripted session (configs/sim/demo-session.json): the tracking server on the virtual operating room, the live wizards against it (pivot, axis, fiducials, surface), each accepted calibration saved through the server and in force for the next, then the stylus down the plan's trajectory to its target with the HMD client and the live status for ${seconds} s"
+if have ostnav-server && have ostnav-sim && have ostnav-calibrate; then
+  # A working copy of the device set, so the accepted versions never touch configs/: its files
+  # by absolute path, the stylus's nominal (uncalibrated) tip, and a fresh control secret.
+  mkdir -p "$session/calibrations"
+  secret="demo-$$-$RANDOM$RANDOM$RANDOM"
+  (umask 077 && printf '%s\n' "$secret" > "$session/secret.txt")
+  sed -e "s|\"\\.\\./\\.\\./shared/|\"$shared/|g" -e "s|\"sim/|\"$root/configs/sim/|g" \
+    -e "s|replaced by tools/demo.sh with a fresh secret for each run|$secret|" \
+    "$root/configs/demo-live.json" > "$session/demo-live.json"
+  cp "$root/configs/calibrations/StylusTipToStylus-nominal.json" \
+    "$session/calibrations/StylusTipToStylus.json"
+  fiducials="$root/configs/sim/demo-phantom-fiducials.csv"
+  # The scripted stylus's phases (configs/sim/demo-session.json, scenario time): the pivot from
+  # 0 s, still in the divot from 8.9 s, the spin 9.9-13.9 s, the first round of fiducials from
+  # 14.9 s, the second from 24.0 s, the skin sweep from 32.6 s, at the target from 40.24 s. Each
+  # wizard starts a little before its phase, while the stylus does nothing its capture would take.
+  session_s=42
+  start "$bin/ostnav-server" --config "$session/demo-live.json" \
+    --duration $((session_s + seconds + 20)) > "$out/server.out" 2> "$out/server.log"
   server_pid=$!
   wait_for_port 18944 || echo "(the server is not listening yet; its log: $out/server.log)"
+  t0_ms=$(scenario_start_ms "$out/server.log") || t0_ms=$(now_ms)
+  live() {
+    local rc=0
+    run "$bin/ostnav-calibrate" live "$@" --server 127.0.0.1:18944 \
+      --secret-file "$session/secret.txt" --yes < /dev/null || rc=$?
+    if [ "$rc" -ne 0 ]; then
+      echo "(ostnav-calibrate live $1 exited with code $rc: nothing saved, the previous one stays)"
+    fi
+  }
+  step "3a. Pivot calibration: the stylus tip pivots in a divot (nominal tip: 12.0, -3.0, -160.0 mm)"
+  live pivot --poses 100 --accept-rms-mm 1.0 --timeout-s 20
+  step "3b. Axis calibration: the stylus spins about its shaft, the calibrated tip in the divot"
+  until_scenario_ms 9300
+  live axis --poses 30 --accept-wobble-deg 1.0 --timeout-s 10
+  step "3c. Paired-point registration: the tip held in each fiducial screw of the phantom while the shaft rocks"
+  until_scenario_ms 14400
+  live points --fixed "$fiducials" --accept-rms-mm 1.5 --timeout-s 15
+  step "3d. Surface registration: the fiducials again, then the tip swept over the skin (ICP onto models/phantom_skin.stl)"
+  until_scenario_ms 23500
+  live surface --fixed "$fiducials" --surface "$root/models/phantom_skin.stl" \
+    --surface-points 70 --spacing-mm 3 --accept-rms-mm 1.0 --timeout-s 20
+  echo "the calibrations in force: $session/calibrations/ (earlier versions kept as .1, .2, ...)"
+
+  step "3e. Navigation: the stylus down the planned trajectory to its target; the HMD client draws it with the accepted registration, and the live status for ${seconds} s"
+  # The HMD's scene with the registration just accepted in place of the stored one.
+  scene="$session/demo-scene.json"
+  registration="$session/calibrations/ReferenceToImage.json"
+  if [ -f "$registration" ]; then
+    matrix=$(tr -d ' \n' < "$registration" | grep -o '"matrix":\[[^]]*\]' | head -1 | cut -c10-)
+    awk -v matrix="$matrix" -v models="$root/models/" '
+      /"name": "ImageToReference"/ { sub(/ImageToReference/, "ReferenceToImage"); print;
+                                     getline; sub(/\[.*\]/, matrix); print; next }
+      { gsub(/"\.\.\/models\//, "\"" models); print }' "$root/configs/demo-scene.json" > "$scene"
+    echo "the HMD scene with the accepted ReferenceToImage: $scene"
+  else
+    echo "(no registration was accepted: the HMD client shows the scene's stored one)"
+    scene="$root/configs/demo-scene.json"
+  fi
+  until_scenario_ms 40240
   hmd_pid=
   if have ostnav-hmd; then
     # Offscreen (under its own Xvfb when there is no display); snapshots of the last frame.
-    start "$bin/ostnav-hmd" --config "$root/configs/demo-scene.json" --offscreen \
-      --snapshot "$snapshots" --frames $((seconds * 60)) > "$out/hmd.log" 2>&1
+    start "$bin/ostnav-hmd" --config "$scene" --offscreen --snapshot "$snapshots" \
+      --frames $((seconds * 60)) > "$out/hmd.log" 2>&1
     hmd_pid=$!
   else
     echo "(ostnav-hmd is not built yet: no snapshots)"
   fi
   if have ostnav-demo-status; then
-    "$bin/ostnav-demo-status" --seconds "$seconds" || echo "(no status: the server did not answer)"
-  elif have ostnav-listen; then
-    "$bin/ostnav-listen" --host 127.0.0.1 --port 18944 --seconds "$seconds" --v2 || true
+    run "$bin/ostnav-demo-status" --seconds "$seconds" || echo "(no status: the server did not answer)"
   else
     sleep "$seconds"
   fi
@@ -167,15 +228,35 @@ if have ostnav-server && have ostnav-sim; then
   fi
   kill -INT "$server_pid" 2>/dev/null || true
   finish "$server_pid" 5 || echo "(ostnav-server exited with code $?; its log: $out/server.log)"
-  tail -n 12 "$out/server.out"
+  tail -n 6 "$out/server.out"
   echo "the server's log is in $out/server.log, the HMD client's in $out/hmd.log"
+else
+  echo "(ostnav-server, ostnav-sim or ostnav-calibrate is not built yet)"
+fi
+
+fi
+if want 4; then
+step "4. The hybrid room for ${seconds} s: the server on the Polaris and two cameras rendering the tags on the reference and the stylus (configs/demo-hybrid.json), each tool fused from three sources by covariance, and the live status"
+if have ostnav-server && have ostnav-sim; then
+  start "$bin/ostnav-server" --config "$root/configs/demo-hybrid.json" --duration $((seconds + 10)) \
+    > "$out/hybrid-server.out" 2> "$out/hybrid-server.log"
+  server_pid=$!
+  wait_for_port 18944 || echo "(the server is not listening yet; its log: $out/hybrid-server.log)"
+  if have ostnav-demo-status; then
+    run "$bin/ostnav-demo-status" --seconds "$seconds" || echo "(no status: the server did not answer)"
+  else
+    sleep "$seconds"
+  fi
+  kill -INT "$server_pid" 2>/dev/null || true
+  finish "$server_pid" 5 || echo "(ostnav-server exited with code $?; its log: $out/hybrid-server.log)"
+  tail -n 6 "$out/hybrid-server.out"
 else
   echo "(ostnav-server or ostnav-sim is not built yet)"
 fi
 
 fi
-if want 6; then
-step "6. The accuracy verification on the virtual operating room: S1 accuracy block, ASTM F2554 and each stage's share (tracker noise, calibrations, registration, HMD)"
+if want 5; then
+step "5. The accuracy verification on the virtual operating room: S1 accuracy block, ASTM F2554 and each stage's share (tracker noise, calibrations, registration, HMD)"
 if have ostnav-verify; then
   rm -rf "$report"
   "$bin/ostnav-verify" --simulate --seed 1 --out "$report" 2> "$out/verify.log" ||
@@ -186,6 +267,9 @@ fi
 
 fi
 printf '\ndemo: done. Outputs in %s\n' "$out"
+if [ -d "$session/calibrations" ]; then
+  echo "  calibrations:    $session/calibrations/ (StylusTipToStylus.json, ReferenceToImage.json)"
+fi
 if [ -f "$snapshots/side_by_side.png" ]; then
   echo "  HMD snapshots:   $snapshots/left.png, right.png, side_by_side.png"
 fi
