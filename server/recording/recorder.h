@@ -8,18 +8,18 @@
 //   RecordingSummary summary = recorder.Stop();
 //
 // The FrameBus callback (on the device thread) only copies the wanted transforms into a bounded
-// queue; a writer thread appends them to a SequenceWriter and rewrites the file atomically at
-// least every flush_interval_s, so a crash loses at most that much, and a reader never sees a
-// half-written file. A full queue drops the newest frame and counts it: tracking never waits for
-// the disk.
+// queue; a writer thread appends them to a SequenceWriter and flushes it at least every
+// flush_interval_s (the new frames appended, the frame count rewritten in place: see
+// core/sequence_file.h), so a crash between flushes loses at most that much. A full queue drops
+// the newest frame and counts it: tracking never waits for the disk.
 //
 // Each recorded frame: Timestamp = the frame's time (process clock, s), FrameNumber = the
 // published frame's sequence number, and per transform "<Name>Transform" with
 // "<Name>TransformStatus" (a name the frame does not publish is recorded INVALID).
 //
-// SequenceWriter rewrites the whole file on every flush, so a file is closed and a new one
-// (..._part2.igs.mha, ...) begun every max_frames_per_file frames, which bounds the cost of a
-// flush.
+// A file is closed and a new one (..._part2.igs.mha, ...) begun every max_frames_per_file
+// frames: a flush costs the same at any length, but parts keep files of a long session small
+// enough for other tools (and a damaged file loses one part, not the session).
 
 #include "core/device_set_config.h"
 #include "core/sequence_file.h"
