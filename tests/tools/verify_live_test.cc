@@ -14,6 +14,7 @@
 #include "core/tcp.h"
 #include "core/transform_repository.h"
 #include "preop/accuracy_block.h"
+#include "tests/support/live_processes.h"
 #include "verify/live_touches.h"
 #include "verify/s1_plan.h"
 
@@ -44,7 +45,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
 const std::string kRoms = std::string(OSTNAV_SHARED_DIR) + "/data/plus/NdiToolDefinitions/";
 const char* kSecret = "verify live test secret";
 // The simulated stylus's tip in its marker frame.
@@ -83,17 +83,8 @@ Rigid3 RegistrationError() {
   return error;
 }
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream file(path);
-  file << text;
-}
+using test::ReadFile;
+using test::WriteFile;
 
 std::string Json3(const Eigen::Vector3d& v) {
   std::ostringstream text;
@@ -136,11 +127,7 @@ std::string TourMotion(const preop::AccuracyBlock& block, const verify::LivePlan
          ", \"lift_mm\": 10, \"loop\": true, \"stops\": [\n" + stops + "]}";
 }
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = test::ProgramOutcome;
 
 class VerifyLive : public ::testing::Test {
  protected:
@@ -206,63 +193,22 @@ class VerifyLive : public ::testing::Test {
   "publish": ["StylusToTracker", "ReferenceToTracker", "StylusTipToReference"],
   "log": {"level": "warning"}
 })");
-    const fs::path out = Path("server.out");
-    server_pid_ = ::fork();
-    ASSERT_GE(server_pid_, 0);
-    if (server_pid_ == 0) {
-      const std::string program = kBin + "ostnav-server";
-      const std::string config = Path("config.json").string();
-      std::freopen(out.c_str(), "w", stdout);
-      std::freopen(Path("server.err").c_str(), "w", stderr);
-      // --port 0: a free port (never the fixed ones other tests use).
-      ::execl(program.c_str(), program.c_str(), "--config", config.c_str(), "--port", "0",
-              static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
-    const std::string bound = "OpenIGTLink on 127.0.0.1:";
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline && port_ == 0) {
-      const std::string text = ReadFile(out);
-      const std::size_t at = text.find(bound);
-      if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
-        port_ = std::stoi(text.substr(at + bound.size()));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_GT(port_, 0) << ReadFile(out) << ReadFile(Path("server.err"));
+    // --port 0: a free port (never the fixed ones other tests use).
+    ASSERT_TRUE(server_.Start(Path("config.json"), dir_, 20)) << server_.Log();
+    port_ = server_.port();
   }
 
-  void StopServer() {
-    if (server_pid_ <= 0) return;
-    ::kill(server_pid_, SIGTERM);
-    for (int i = 0; i < 100; ++i) {  // up to 5 s
-      if (::waitpid(server_pid_, nullptr, WNOHANG) == server_pid_) {
-        server_pid_ = -1;
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ::kill(server_pid_, SIGKILL);
-    ::waitpid(server_pid_, nullptr, 0);
-    server_pid_ = -1;
-  }
+  void StopServer() { server_.Stop(); }
 
   // ostnav-verify --live with `arguments`, bounded by `timeout` (coreutils).
   Outcome Verify(const std::string& arguments) const {
-    const std::string out = Path("verify.out").string(), err = Path("verify.err").string();
-    const std::string command = "timeout 150 " + kBin + "ostnav-verify --live --secret-file " +
-                                Path("secret.txt").string() + " " + arguments + " > " + out +
-                                " 2> " + err + " < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+    return test::RunProgram(
+        "ostnav-verify --live --secret-file " + Path("secret.txt").string() + " " + arguments,
+        Path("verify"), 150);
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  test::ServerProcess server_;
   int port_ = 0;
 };
 

@@ -10,6 +10,7 @@
 #include "core/rigid_transform.h"
 #include "core/sequence_file.h"
 #include "core/tcp.h"
+#include "tests/support/live_processes.h"
 
 #include <gtest/gtest.h>
 
@@ -34,7 +35,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
 const std::string kRoms = std::string(OSTNAV_SHARED_DIR) + "/data/plus/NdiToolDefinitions/";
 const char* kSecret = "camera wizard test secret";
 constexpr double kPi = 3.14159265358979323846;
@@ -51,17 +51,8 @@ const char* kOldIntrinsics = R"({"fx": 560.0, "fy": 560.0, "cx": 320.0, "cy": 24
 const char* kBoard = "chessboard:9x6:25";
 const Eigen::Vector3d kBoardCentreInBoard(100.0, 62.5, 0.0);
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream file(path);
-  file << text;
-}
+using test::ReadFile;
+using test::WriteFile;
 
 std::string Json3(const Eigen::Vector3d& v) {
   std::ostringstream text;
@@ -128,11 +119,7 @@ void WriteBoardPath(const fs::path& path, double first_hold_s) {
   WriteSequenceFile(path, sequence);
 }
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = test::ProgramOutcome;
 
 // A scratch folder with a scenario (a Vega with a static reference, the camera, the board), a
 // device set (the simulated Vega and the camera fed by the simulator's IMAGE stream), the old
@@ -220,64 +207,24 @@ class CameraWizard : public ::testing::Test {
   "publish": ["ReferenceToTracker"],
   "log": {"level": "warning"}
 })");
-    const fs::path out = Path("server.out");
-    server_pid_ = ::fork();
-    ASSERT_GE(server_pid_, 0);
-    if (server_pid_ == 0) {
-      const std::string program = kBin + "ostnav-server";
-      const std::string config = Path("config.json").string();
-      std::freopen(out.c_str(), "w", stdout);
-      std::freopen(Path("server.err").c_str(), "w", stderr);
-      ::execl(program.c_str(), program.c_str(), "--config", config.c_str(), "--port", "0",
-              static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
-    // "ostnav-server: OpenIGTLink on 127.0.0.1:PORT" once it serves.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline && port_ == 0) {
-      const std::string text = ReadFile(out);
-      const std::size_t at = text.find("OpenIGTLink on 127.0.0.1:");
-      if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
-        port_ = std::stoi(text.substr(at + std::string("OpenIGTLink on 127.0.0.1:").size()));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_GT(port_, 0) << ReadFile(out) << ReadFile(Path("server.err"));
+    // --port 0: a free port (never the fixed ones other tests use).
+    ASSERT_TRUE(server_.Start(Path("config.json"), dir_, 20)) << server_.Log();
+    port_ = server_.port();
   }
 
-  void StopServer() {
-    if (server_pid_ <= 0) return;
-    ::kill(server_pid_, SIGTERM);
-    for (int i = 0; i < 100; ++i) {  // up to 5 s
-      if (::waitpid(server_pid_, nullptr, WNOHANG) == server_pid_) {
-        server_pid_ = -1;
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ::kill(server_pid_, SIGKILL);
-    ::waitpid(server_pid_, nullptr, 0);
-    server_pid_ = -1;
-  }
+  void StopServer() { server_.Stop(); }
 
   // ostnav-calibrate live camera against the server, bounded by `timeout` (coreutils).
   Outcome Wizard(const std::string& arguments) const {
-    const std::string out = Path("wizard.out").string(), err = Path("wizard.err").string();
-    const std::string command =
-        "timeout 90 " + kBin +
+    return test::RunProgram(
         "ostnav-calibrate live camera --server 127.0.0.1:" + std::to_string(port_) +
-        " --secret-file " + Path("secret.txt").string() + " --camera CamA --board " + kBoard + " " +
-        arguments + " > " + out + " 2> " + err + " < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+            " --secret-file " + Path("secret.txt").string() + " --camera CamA --board " + kBoard +
+            " " + arguments,
+        Path("wizard"), 90);
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  test::ServerProcess server_;
   int port_ = 0;
 };
 

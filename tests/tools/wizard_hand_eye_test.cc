@@ -10,6 +10,7 @@
 #include "core/rigid_transform.h"
 #include "core/tcp.h"
 #include "core/transform_repository.h"
+#include "tests/support/live_processes.h"
 
 #include <gtest/gtest.h>
 
@@ -32,7 +33,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
 const std::string kRoms = std::string(OSTNAV_SHARED_DIR) + "/data/plus/NdiToolDefinitions/";
 const std::string kConfigs = std::string(OSTNAV_SOURCE_DIR) + "/configs/";
 const char* kSecret = "hand-eye wizard test secret";
@@ -44,17 +44,8 @@ const Rigid3 kCamAToTracker = FromRotationVector(
 const Rigid3 kTagsToReference =
     FromRotationVector(Eigen::Vector3d(0, 0, 0.05), Eigen::Vector3d(0, 4, -3));
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream file(path);
-  file << text;
-}
+using test::ReadFile;
+using test::WriteFile;
 
 int FreePort() {
   TcpListener probe(0);
@@ -73,11 +64,7 @@ double AngleDeg(const Rigid3& a, const Rigid3& b) {
   return RotationAngleBetween(a.linear(), b.linear()) * 180 / M_PI;
 }
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = test::ProgramOutcome;
 
 class LiveHandEyeWizard : public ::testing::Test {
  protected:
@@ -160,64 +147,24 @@ class LiveHandEyeWizard : public ::testing::Test {
   "publish": ["ReferenceToTracker", "ReferenceTagsToCamA"],
   "log": {"level": "warning"}
 })");
-    const fs::path out = Path("server.out");
-    server_pid_ = ::fork();
-    ASSERT_GE(server_pid_, 0);
-    if (server_pid_ == 0) {
-      const std::string program = kBin + "ostnav-server";
-      const std::string config = Path("config.json").string();
-      std::freopen(out.c_str(), "w", stdout);
-      std::freopen(Path("server.err").c_str(), "w", stderr);
-      ::execl(program.c_str(), program.c_str(), "--config", config.c_str(), "--port", "0",
-              static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    const std::string marker = "OpenIGTLink on 127.0.0.1:";
-    while (std::chrono::steady_clock::now() < deadline && port_ == 0) {
-      const std::string text = ReadFile(out);
-      const std::size_t at = text.find(marker);
-      if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
-        port_ = std::stoi(text.substr(at + marker.size()));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_GT(port_, 0) << ReadFile(out) << ReadFile(Path("server.err"));
+    // --port 0: a free port (never the fixed ones other tests use).
+    ASSERT_TRUE(server_.Start(Path("config.json"), dir_, 30)) << server_.Log();
+    port_ = server_.port();
   }
 
-  void StopServer() {
-    if (server_pid_ <= 0) return;
-    ::kill(server_pid_, SIGTERM);
-    for (int i = 0; i < 100; ++i) {
-      if (::waitpid(server_pid_, nullptr, WNOHANG) == server_pid_) {
-        server_pid_ = -1;
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ::kill(server_pid_, SIGKILL);
-    ::waitpid(server_pid_, nullptr, 0);
-    server_pid_ = -1;
-  }
+  void StopServer() { server_.Stop(); }
 
   Outcome Wizard(const std::string& arguments) const {
-    const std::string out = Path("wizard.out").string(), err = Path("wizard.err").string();
-    const std::string command =
-        "timeout 200 " + kBin +
+    return test::RunProgram(
         "ostnav-calibrate live hand-eye --server 127.0.0.1:" + std::to_string(port_) +
-        " --secret-file " + Path("secret.txt").string() +
-        " --timeout-s 150 --tracker ReferenceToTracker --camera ReferenceTagsToCamA " + arguments +
-        " > " + out + " 2> " + err + " < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+            " --secret-file " + Path("secret.txt").string() +
+            " --timeout-s 150 --tracker ReferenceToTracker --camera ReferenceTagsToCamA " +
+            arguments,
+        Path("wizard"), 200);
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  test::ServerProcess server_;
   int port_ = 0;
 };
 

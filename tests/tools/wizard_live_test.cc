@@ -12,6 +12,7 @@
 #include "igtl/transform_client.h"
 #include "registration/closest_point.h"
 #include "registration/triangle_mesh.h"
+#include "tests/support/live_processes.h"
 #include "tests/support/test_surfaces.h"
 
 #include <gtest/gtest.h>
@@ -37,7 +38,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
 const std::string kRoms = std::string(OSTNAV_SHARED_DIR) + "/data/plus/NdiToolDefinitions/";
 const char* kSecret = "wizard test secret";
 // The simulated stylus's tip in its marker frame (as configs/calibrations/StylusTipToStylus.json).
@@ -47,17 +47,8 @@ const Eigen::Vector3d kTipInStylus(12.5, -4.0, -158.0);
 const Rigid3 kReferenceToTracker = FromRotationVector(Eigen::Vector3d(0, -1.5707963267948966, 0),
                                                       Eigen::Vector3d(-40, -60, -1500));
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-void WriteFile(const fs::path& path, const std::string& text) {
-  std::ofstream file(path);
-  file << text;
-}
+using test::ReadFile;
+using test::WriteFile;
 
 std::string Json3(const Eigen::Vector3d& v) {
   std::ostringstream text;
@@ -133,11 +124,7 @@ class HandPath {
   std::vector<Rigid3> poses_;
 };
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = test::ProgramOutcome;
 
 // A scratch folder with a device set for the simulated Vega, a calibration file and a secret;
 // ostnav-server runs on it as a child process (it starts the simulator itself).
@@ -201,60 +188,19 @@ class LiveWizard : public ::testing::Test {
   "publish": ["StylusToTracker", "ReferenceToTracker", "StylusTipToReference"],
   "log": {"level": "warning"}
 })");
-    const fs::path out = Path("server.out");
-    server_pid_ = ::fork();
-    ASSERT_GE(server_pid_, 0);
-    if (server_pid_ == 0) {
-      const std::string program = kBin + "ostnav-server";
-      const std::string config = Path("config.json").string();
-      const std::string redirect = out.string();
-      std::freopen(redirect.c_str(), "w", stdout);
-      std::freopen(Path("server.err").c_str(), "w", stderr);
-      ::execl(program.c_str(), program.c_str(), "--config", config.c_str(), "--port", "0",
-              static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
-    // "ostnav-server: OpenIGTLink on 127.0.0.1:PORT" once it serves.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while (std::chrono::steady_clock::now() < deadline && port_ == 0) {
-      const std::string text = ReadFile(out);
-      const std::size_t at = text.find("OpenIGTLink on 127.0.0.1:");
-      if (at != std::string::npos && text.find('\n', at) != std::string::npos) {
-        port_ = std::stoi(text.substr(at + std::string("OpenIGTLink on 127.0.0.1:").size()));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ASSERT_GT(port_, 0) << ReadFile(out) << ReadFile(Path("server.err"));
+    // --port 0: a free port (never the fixed ones other tests use).
+    ASSERT_TRUE(server_.Start(Path("config.json"), dir_, 20)) << server_.Log();
+    port_ = server_.port();
   }
 
-  void StopServer() {
-    if (server_pid_ <= 0) return;
-    ::kill(server_pid_, SIGTERM);
-    for (int i = 0; i < 100; ++i) {  // up to 5 s
-      if (::waitpid(server_pid_, nullptr, WNOHANG) == server_pid_) {
-        server_pid_ = -1;
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ::kill(server_pid_, SIGKILL);
-    ::waitpid(server_pid_, nullptr, 0);
-    server_pid_ = -1;
-  }
+  void StopServer() { server_.Stop(); }
 
   // ostnav-calibrate live <kind> against the server, bounded by `timeout` (coreutils).
   Outcome Wizard(const std::string& kind, const std::string& arguments) const {
-    const std::string out = Path("wizard.out").string(), err = Path("wizard.err").string();
-    const std::string command = "timeout 150 " + kBin + "ostnav-calibrate live " + kind +
+    return test::RunProgram("ostnav-calibrate live " + kind +
                                 " --server 127.0.0.1:" + std::to_string(port_) + " --secret-file " +
-                                Path("secret.txt").string() + " --timeout-s 100 " + arguments +
-                                " > " + out + " 2> " + err + " < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+                                Path("secret.txt").string() + " --timeout-s 100 " + arguments,
+                            Path("wizard"), 150);
   }
 
   // The tip the server applies now, from its stream: StylusTipToReference composed back into the
@@ -282,7 +228,7 @@ class LiveWizard : public ::testing::Test {
   }
 
   fs::path dir_;
-  pid_t server_pid_ = -1;
+  test::ServerProcess server_;
   int port_ = 0;
 };
 
