@@ -6,6 +6,7 @@
 #include "core/rigid_transform.h"
 #include "core/sequence_file.h"
 #include "core/transform_name.h"
+#include "server/devices/camera/camera_intrinsics.h"
 
 #include <tinyxml2.h>
 
@@ -937,6 +938,20 @@ CommandHandler::Reply CommandHandler::AcceptIntrinsics(const Request& request) {
       calibration::SaveIntrinsics(pending.file, pending.result.calibration);
   pending_intrinsics_.reset();
   const int version = KeptVersions(pending.file) + 1;
+  // In force at once: the camera reads the file just written, as it would at a start.
+  bool in_force = false;
+  if (options_.cameras) {
+    for (const CameraForCapture& camera : options_.cameras()) {
+      if (camera.name != pending.camera || camera.device == nullptr) continue;
+      try {
+        camera.device->UseIntrinsics(LoadCameraIntrinsics(pending.file));
+        in_force = true;
+      } catch (const std::exception& error) {  // saved, but not readable as the camera reads it
+        OSTNAV_LOG_ERROR("camera " << pending.camera
+                                   << ": the saved intrinsics are not in force: " << error.what());
+      }
+    }
+  }
   OSTNAV_LOG_INFO("accepted the intrinsics of camera "
                   << pending.camera << " from " << pending.images_folder.string() << " ("
                   << request.client << ") as version " << version << " in "
@@ -945,11 +960,13 @@ CommandHandler::Reply CommandHandler::AcceptIntrinsics(const Request& request) {
       Reply::Ok(Cat("accepted the intrinsics of ", pending.camera, " as version ",
                     std::to_string(version), " in ", pending.file.string(),
                     kept ? Cat(" (the previous kept as ", kept->string(), ")") : std::string(),
-                    "; the camera reads them at the server's next start"));
+                    in_force ? "; in force from the camera's next frame"
+                             : "; the camera reads them at the server's next start"));
   reply.Add("Camera", pending.camera);
   reply.Add("File", pending.file.string());
   reply.Add("Version", std::to_string(version));
   reply.Add("Previous", kept ? kept->string() : std::string());
+  reply.Add("InForce", Bool(in_force));
   return reply;
 }
 

@@ -68,7 +68,8 @@
 //                                             Acceptable; pending until accepted
 //   AcceptCalibration                         writes the pending result as a new version;
 //                                             camera: the camera's intrinsics file (atomic, the
-//                                             previous kept as FILE.N; read at the next start);
+//                                             previous kept as FILE.N), in force from the
+//                                             camera's next frame (InForce);
 //                                             hand-eye: both transforms (Second* fields), the
 //                                             second written but not loaded (SecondLoaded=false)
 //                                             when loading it would close a cycle of frames

@@ -120,5 +120,41 @@ TEST(CameraDevice, DeliversBodyPosesWithCovarianceThenMissingWhenOccludedAndOnSt
   EXPECT_NE(device.Health().find("5 frames"), std::string::npos) << device.Health();
 }
 
+// An accepted camera calibration takes effect between frames: poses through a wrong focal
+// length are off in depth, through the new one on the truth.
+TEST(CameraDevice, NewIntrinsicsAreInForceFromTheNextFrame) {
+  const Rigid3 truth = camera_test::TiltedPose(550, 30, 60);
+  const server::CameraIntrinsics right = camera_test::IntrinsicsOf(camera_test::TestCamera());
+  server::CameraIntrinsics wrong = right;
+  wrong.fx *= 1.05;
+  wrong.fy *= 1.05;
+  server::CameraDeviceOptions options;
+  options.name = "cam0";
+  options.intrinsics = wrong;
+  options.bodies = {Plate()};
+  RenderedSource source(options.bodies[0], truth, 3, 3);
+  server::CameraDevice device(options,
+                              std::make_unique<RenderedSource>(options.bodies[0], truth, 0, 0));
+  const server::DeviceFrame before = device.Process(*source.Next());
+  ASSERT_TRUE(before.samples.at(0).pose.ok());
+  // 5 % too long a focal length puts the plate about 5 % (27 mm) too far.
+  EXPECT_GT(camera_test::TranslationError(before.samples[0].pose.transform, truth), 15.0);
+  EXPECT_DOUBLE_EQ(device.intrinsics().fx, wrong.fx);
+
+  device.UseIntrinsics(right);
+  EXPECT_DOUBLE_EQ(device.intrinsics().fx, wrong.fx);  // not before the next frame
+  const server::DeviceFrame after = device.Process(*source.Next());
+  ASSERT_TRUE(after.samples.at(0).pose.ok());
+  EXPECT_LT(camera_test::TranslationError(after.samples[0].pose.transform, truth), 1.0);
+  EXPECT_DOUBLE_EQ(device.intrinsics().fx, right.fx);
+
+  // Intrinsics for another image size: never a pose through them.
+  server::CameraIntrinsics other_size = right;
+  other_size.width = 1280;
+  other_size.height = 720;
+  device.UseIntrinsics(other_size);
+  EXPECT_EQ(device.Process(*source.Next()).samples.at(0).pose.status, PoseStatus::kInvalid);
+}
+
 }  // namespace
 }  // namespace ostnav

@@ -281,6 +281,7 @@ TEST_F(CameraWizard, AcceptedSavesIntrinsicsNearTheScenarioCamera) {
   EXPECT_NE(o.out.find("per-view RMS reprojection error"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("view_12.png"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("saved the intrinsics of CamA version 2"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("in force from the camera's next frame"), std::string::npos) << o.out;
 
   // The old file kept as it was; the new one is what the server's camera reads.
   EXPECT_EQ(ReadFile(IntrinsicsFile().string() + ".1"), kOldIntrinsics);

@@ -160,7 +160,9 @@ int RunCameraWizard(WizardSession& session, WizardTerminal& terminal, const Live
         if (!saved.Field("Previous").empty()) {
           line += Cat(" (the previous kept as ", saved.Field("Previous"), ")");
         }
-        line += "; the camera reads them at the server's next start";
+        line += saved.Field("InForce") == "true"
+                    ? "; in force from the camera's next frame"
+                    : "; the camera reads them at the server's next start";
         terminal.Say(line);
       });
 }

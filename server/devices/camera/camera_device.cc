@@ -73,7 +73,31 @@ std::vector<LiveTransformSpec> CameraDevice::LiveTransforms() const {
   return specs;
 }
 
+CameraIntrinsics CameraDevice::intrinsics() const {
+  std::lock_guard<std::mutex> lock(intrinsics_mutex_);
+  return options_.intrinsics;
+}
+
+void CameraDevice::UseIntrinsics(CameraIntrinsics intrinsics) {
+  std::lock_guard<std::mutex> lock(intrinsics_mutex_);
+  next_intrinsics_ = std::move(intrinsics);
+}
+
 DeviceFrame CameraDevice::Process(const CameraImage& image) {
+  {
+    // Between frames, so that no frame mixes two calibrations.
+    std::lock_guard<std::mutex> lock(intrinsics_mutex_);
+    if (next_intrinsics_) {
+      options_.intrinsics = std::move(*next_intrinsics_);
+      next_intrinsics_.reset();
+      roi_ = RoiScheduler(AlignedToDecimation(options_.roi, options_.detector.decimation),
+                          options_.intrinsics, options_.bodies);
+      size_mismatch_logged_ = false;
+      OSTNAV_LOG_INFO("camera " << options_.name << ": new intrinsics in force (fx "
+                                << options_.intrinsics.fx << ", fy " << options_.intrinsics.fy
+                                << ")");
+    }
+  }
   DeviceFrame frame;
   frame.device = options_.name;
   const CameraIntrinsics& k = options_.intrinsics;

@@ -107,8 +107,12 @@ class CameraDevice : public Device {
   // returns the previous one is not called any more.
   using ImageObserver = std::function<void(const CameraImage&)>;
   void SetImageObserver(ImageObserver observer);
-  // The intrinsics the device was made with (the capture's first guess of the board's tilt).
-  const CameraIntrinsics& intrinsics() const { return options_.intrinsics; }
+  // The intrinsics in force (the capture's first guess of the board's tilt).
+  CameraIntrinsics intrinsics() const;
+  // New intrinsics (an accepted camera calibration), in force from the next frame: the regions
+  // start again from a full-frame search. Intrinsics for another image size than the frames'
+  // make every pose INVALID, as at start.
+  void UseIntrinsics(CameraIntrinsics intrinsics);
   const RoiScheduler& roi() const { return roi_; }
   // The corner noise measured from this camera's own pose fits so far (pixel_noise_estimator.h),
   // to compare with the configured pose.tag.sigma_px; Health reports both.
@@ -142,8 +146,10 @@ class CameraDevice : public Device {
   double last_exposure_s_ = 0;  // its timestamp
   std::atomic<bool> size_mismatch_logged_{false};  // frames not of the intrinsics' size
   mutable std::mutex stats_mutex_;
-  RoiStatistics roi_statistics_;     // a copy for Health, under stats_mutex_
-  PixelNoiseEstimator pixel_noise_;  // every trusted body fit, under stats_mutex_
+  RoiStatistics roi_statistics_;         // a copy for Health, under stats_mutex_
+  PixelNoiseEstimator pixel_noise_;      // every trusted body fit, under stats_mutex_
+  mutable std::mutex intrinsics_mutex_;  // options_.intrinsics' writes and other threads' reads
+  std::optional<CameraIntrinsics> next_intrinsics_;  // UseIntrinsics', under intrinsics_mutex_
   std::mutex observer_mutex_;
   ImageObserver image_observer_;  // under observer_mutex_
 };
