@@ -11,6 +11,19 @@
 namespace ostnav::server {
 namespace {
 
+// F.igs.mha -> F-aligned.igs.mha (the hand-eye pairs as solved).
+std::filesystem::path AlignedSequencePath(const std::filesystem::path& sequence_file) {
+  std::string name = sequence_file.filename().string();
+  const std::string suffix = ".igs.mha";
+  if (name.size() > suffix.size() &&
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    name.resize(name.size() - suffix.size());
+  }
+  name += "-aligned";
+  name += suffix;
+  return sequence_file.parent_path() / name;
+}
+
 // A landmark whose samples spread more than this was not held still on the point.
 constexpr double kMaxLandmarkRmsMm = 1.0;
 // Samples kept beyond the wanted OK poses (not-OK ones while the tool is hidden), so a capture
@@ -335,11 +348,23 @@ CaptureResult CalibrationCapture::Finish() const {
       if (spec_.hand_eye_align_time) {
         result.hand_eye_time_offset = calibration::EstimateHandEyeTimeOffset(
             tracker_history, camera_ok, spec_.hand_eye_time_offset_options);
+        Sequence aligned;
         for (const TimedPose& camera : camera_ok) {
           const std::optional<Rigid3> tracker = calibration::InterpolateTimedPose(
               tracker_history, camera.timestamp_s + result.hand_eye_time_offset->offset_s,
               spec_.hand_eye_time_offset_options.max_gap_s);
-          if (tracker) pairs.push_back({*tracker, camera.transform});
+          if (!tracker) continue;
+          pairs.push_back({*tracker, camera.transform});
+          SequenceFrame frame;
+          frame.timestamp_s = camera.timestamp_s;
+          frame.frame_number = static_cast<std::int64_t>(aligned.frames.size());
+          frame.transforms.push_back({captured_name_, tracker->matrix(), PoseStatus::kOk});
+          frame.transforms.push_back({camera_name_, camera.transform.matrix(), PoseStatus::kOk});
+          aligned.frames.push_back(std::move(frame));
+        }
+        if (!spec_.sequence_file.empty()) {
+          result.aligned_sequence_file = AlignedSequencePath(spec_.sequence_file);
+          WriteSequenceFile(result.aligned_sequence_file, aligned);
         }
       } else {
         for (std::size_t i = 0; i < camera_ok.size(); ++i)

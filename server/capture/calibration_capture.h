@@ -48,7 +48,10 @@
 // Finish writes every kept sample to spec.sequence_file as <Tool>To<Reference> with its status
 // and timestamp (hand-eye: both transforms of each pair), so `ostnav-calibrate pivot --recording F
 // --tool StylusToReference` computes the same result offline; it is written even when the
-// calibration is refused (for diagnosis).
+// calibration is refused (for diagnosis). Hand-eye aligned in time also writes the pairs as
+// solved (the tracker interpolated at each camera sample's time plus the offset, stamped at the
+// camera's time) to <stem>-aligned.igs.mha beside it (CaptureResult::aligned_sequence_file), so
+// `ostnav-calibrate hand-eye --recording` on that file reproduces the live result.
 
 #include "calibration/axis_calibration.h"
 #include "calibration/hand_eye.h"
@@ -131,8 +134,10 @@ struct CaptureResult {
   // Hand-eye: the solution; transform_name/transform is <CameraFrame>To<Reference> and
   // second_transform_name/second_transform <CameraTool>To<Tool>.
   std::optional<calibration::HandEyeResult> hand_eye;
-  // Hand-eye: the time offset the pairs were formed with (when aligned).
+  // Hand-eye: the time offset the pairs were formed with (when aligned), and the file of the
+  // aligned pairs (empty: not written).
   std::optional<calibration::HandEyeTimeOffset> hand_eye_time_offset;
+  std::filesystem::path aligned_sequence_file;
   std::optional<std::string> second_transform_name;
   Rigid3 second_transform = Rigid3::Identity();
 

@@ -626,6 +626,9 @@ CommandHandler::Reply CommandHandler::StopCapture() {
       reply.Add("TrackerTimeOffsetMs",
                 FormatShortest(1000 * result.hand_eye_time_offset->offset_s));
     }
+    if (!result.aligned_sequence_file.empty()) {
+      reply.Add("AlignedSequenceFile", result.aligned_sequence_file.string());
+    }
     message << "hand-eye: " << *result.transform_name << " and " << *result.second_transform_name
             << ", residuals " << hand_eye.rotation_rms_deg << " deg, "
             << hand_eye.translation_rms_mm << " mm RMS, " << outliers << " of "

@@ -226,6 +226,23 @@ TEST_F(HandEyeCaptureTest, ATrackerThatStampsLateIsAlignedInTimeBeforePairing) {
   std::cout << "[ measured ] tracker 25 ms late: offset found " << offset_ms
             << " ms, CamAToTracker error " << error_mm << " mm, " << error_deg << " deg\n";
 
+  // The pairs as solved are in the aligned file: solved offline, they give the same result.
+  const std::filesystem::path aligned = stop.Field("AlignedSequenceFile");
+  ASSERT_FALSE(aligned.empty());
+  const Sequence aligned_pairs = ReadSequenceFile(aligned);
+  std::vector<calibration::HandEyePose> pairs;
+  for (const SequenceFrame& frame : aligned_pairs.frames) {
+    const SequenceTransform* tracker = frame.FindTransform("ReferenceToTracker");
+    const SequenceTransform* camera = frame.FindTransform("ReferenceTagsToCamA");
+    ASSERT_TRUE(tracker != nullptr && camera != nullptr);
+    pairs.push_back({FromMatrix(tracker->matrix), FromMatrix(camera->matrix)});
+  }
+  EXPECT_GE(pairs.size(), 30u);
+  const calibration::HandEyeResult offline =
+      calibration::CalibrateHandEye(pairs, CaptureSpec{}.hand_eye_options);
+  EXPECT_LT((offline.camera_to_tracker.translation() - cam_to_tracker.translation()).norm(), 0.01);
+  EXPECT_LT(AngleDeg(offline.camera_to_tracker, cam_to_tracker), 0.001);
+
   // The same capture paired at the stamps as they are: far worse.
   CaptureSpec spec;
   spec.kind = CaptureKind::kHandEye;

@@ -82,6 +82,9 @@ int RunHandEyeWizard(WizardSession& session, WizardTerminal& terminal, const Liv
          << Fixed(NumberField(stop, "TrackerTimeOffsetMs"), 1) << " ms after its stamp"
          << (stop.Field("Refined") == "true" ? "; refined with Ceres" : "") << "\n";
   }
+  if (!stop.Field("AlignedSequenceFile").empty()) {
+    text << "  the pairs as solved: " << stop.Field("AlignedSequenceFile") << "\n";
+  }
   text << "  RMS " << Fixed(rotation_rms_deg) << " deg (limit " << Fixed(rotation_limit)
        << " deg), " << Fixed(translation_rms_mm) << " mm (limit " << Fixed(translation_limit)
        << " mm), quality " << stop.Field("Quality");
