@@ -26,8 +26,8 @@ inline constexpr std::size_t kImageHeaderSize = 72;
 // A grey 8-bit image, what cameras send (the only pixel kind ostnav reads; other scalar types
 // and component counts are refused with the reason).
 struct GreyImage {
-  int width = 0;   // columns
-  int height = 0;  // rows
+  int width = 0;                     // columns
+  int height = 0;                    // rows
   std::vector<std::uint8_t> pixels;  // row-major, width * height bytes
 };
 
