@@ -9,6 +9,7 @@ add_library(ostnav_core
   config_reader.cc
   device_set_config.cc
   sequence_file.cc
+  sequence_recovery.cc
   transform_name.cc
   pose_covariance.cc
   transform_repository.cc

@@ -141,7 +141,8 @@ void WriteSequenceFile(const std::filesystem::path& path, const Sequence& sequen
 // to 20 characters, which PLUS and our reader trim), and the file is synced. After every flush
 // the file is a complete PLUS sequence file of every frame so far; a crash between flushes loses
 // only the frames appended since the last one. (A crash within a flush, between its writes, can
-// leave a file whose DimSize disagrees with its frames; the reader refuses it with the line.)
+// leave a file whose DimSize disagrees with its frames; the reader refuses it with the line,
+// and core/sequence_recovery.h (`ostnav-seq recover`) saves every complete frame.)
 //
 // The pixel block follows the frame lines, so each flush writes it again (and compresses it
 // again if asked): tracking-only recordings (0 x 0 pixels, as the server and simulator write)

@@ -2,11 +2,13 @@
 //
 //   ostnav-seq info FILE [--json]
 //   ostnav-seq convert IN OUT [--compress|--no-compress]
+//   ostnav-seq recover IN OUT
 //   ostnav-seq --help
 //
 // Exit codes: 0 success, 1 a file that cannot be read or written, 2 a wrong command line.
 #include "core/pose_status.h"
 #include "core/sequence_file.h"
+#include "core/sequence_recovery.h"
 
 #include <nlohmann/json.hpp>
 
@@ -24,6 +26,9 @@ constexpr const char* kUsage = R"(usage:
   ostnav-seq convert IN OUT [--compress|--no-compress]
       rewrites IN as OUT in PLUS's layout (numbers in shortest round-trip form); the pixel
       block is written raw unless --compress is given.
+  ostnav-seq recover IN OUT
+      a tracking recording cut short (its writer died inside a flush): every frame whose lines
+      are complete, written to OUT (IN is not touched); says what was wrong and what was kept.
   ostnav-seq --help
 exit codes: 0 ok, 1 bad or unreadable file, 2 wrong command line
 )";
@@ -176,6 +181,26 @@ int Convert(const std::vector<std::string>& args) {
   return 0;
 }
 
+int Recover(const std::vector<std::string>& args) {
+  if (args.size() != 2) return UsageError("recover needs IN and OUT");
+  if (args[0] == args[1]) return UsageError("recover writes a new file: OUT must not be IN");
+  const ostnav::RecoveredSequence recovered = ostnav::RecoverSequenceFile(args[0]);
+  if (recovered.intact) {
+    std::cout << args[0] << " reads as it is (" << recovered.sequence.frames.size()
+              << " frames): nothing to recover\n";
+  } else {
+    std::cout << args[0] << ": " << recovered.problem << "\nrecovered "
+              << recovered.sequence.frames.size() << " frames";
+    if (recovered.frames_dropped > 0) {
+      std::cout << "; " << recovered.frames_dropped << " cut short by the crash dropped";
+    }
+    std::cout << "\n";
+  }
+  ostnav::WriteSequenceFile(args[1], recovered.sequence);
+  std::cout << "wrote " << args[1] << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -189,6 +214,7 @@ int main(int argc, char** argv) {
   try {
     if (args[0] == "info") return Info(rest);
     if (args[0] == "convert") return Convert(rest);
+    if (args[0] == "recover") return Recover(rest);
   } catch (const std::exception& e) {
     std::cerr << "ostnav-seq: " << e.what() << "\n";
     return 1;
