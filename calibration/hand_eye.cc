@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace ostnav::calibration {
 namespace {
@@ -400,7 +401,10 @@ struct AngleAgreement {
     for (double t : camera_times) {
       const std::optional<Rigid3> pose =
           InterpolateTimedPose(tracker, t + offset_s, options.max_gap_s);
-      tracker_at.emplace_back(pose->linear());  // the caller kept only covered times
+      // The caller kept only times covered at every offset searched; never dereference an
+      // empty one all the same (a gap shorter than the search range).
+      tracker_at.emplace_back(pose ? Eigen::Quaterniond(pose->linear())
+                                   : Eigen::Quaterniond(std::nan(""), 0, 0, 0));
     }
     double sum = 0;
     int n = 0;
@@ -409,12 +413,14 @@ struct AngleAgreement {
            j < camera.size() && j <= i + static_cast<std::size_t>(options.max_partners); ++j) {
         const double camera_angle = camera[i].angularDistance(camera[j]);
         const double tracker_angle = tracker_at[i].angularDistance(tracker_at[j]);
+        if (!std::isfinite(tracker_angle)) continue;  // no tracker pose there
         const double e = std::min(std::abs(camera_angle - tracker_angle), kCapRad);
         sum += e * e;
         ++n;
       }
     if (comparisons) *comparisons = n;
-    return n > 0 ? std::sqrt(sum / n) : 0.0;
+    // Nothing to compare is no agreement at all, never a perfect one.
+    return n > 0 ? std::sqrt(sum / n) : std::numeric_limits<double>::infinity();
   }
 };
 
@@ -458,6 +464,13 @@ HandEyeTimeOffset EstimateHandEyeTimeOffset(const std::vector<TimedPose>& marker
     from_s = std::max(-options.max_offset_s, best_s - step_s);
     to_s = std::min(options.max_offset_s, best_s + step_s);
     step_s /= 5;
+  }
+  // At the edge of the search the true offset may lie beyond it: refuse rather than pair wrongly.
+  if (std::abs(best_s) >= options.max_offset_s - 0.005) {
+    throw RefusedInput("hand-eye: the time offset between the tracker and the camera came out at " +
+                       FormatShortest(1000 * best_s) + " ms, the edge of the search (+-" +
+                       FormatShortest(1000 * options.max_offset_s) +
+                       " ms): the two clocks disagree by more, or the motion does not show it");
   }
   result.offset_s = best_s;
   result.rms_deg = DegreesFromRadians(agreement.Rms(best_s, &result.comparisons));

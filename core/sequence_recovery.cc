@@ -63,6 +63,12 @@ RecoveredSequence RecoverSequence(std::string_view bytes, std::string_view sourc
     const std::string_view line = bytes.substr(pos, end - pos);
     pos = end + 1;
     const std::string_view key = KeyOf(line);
+    // Once the frames have begun, the first line that does not continue them is where the
+    // crash tore the file (e.g. new lines written over part of the old ElementDataFile line).
+    if (!frame_lines.empty() && key != "ElementDataFile") {
+      const std::optional<std::size_t> frame = FrameIndexOf(key);
+      if (!frame || *frame < frame_of_line.back() || *frame > frame_of_line.back() + 1) break;
+    }
     if (key.empty()) Refuse(source_name, "a line that is not 'Key = Value': " + std::string(line));
     if (key == "ElementDataFile") {
       if (pos < bytes.size()) {

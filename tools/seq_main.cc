@@ -12,9 +12,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace {
@@ -183,7 +185,10 @@ int Convert(const std::vector<std::string>& args) {
 
 int Recover(const std::vector<std::string>& args) {
   if (args.size() != 2) return UsageError("recover needs IN and OUT");
-  if (args[0] == args[1]) return UsageError("recover writes a new file: OUT must not be IN");
+  std::error_code same_error;
+  if (args[0] == args[1] || std::filesystem::equivalent(args[0], args[1], same_error)) {
+    return UsageError("recover writes a new file: OUT must not be IN");
+  }
   const ostnav::RecoveredSequence recovered = ostnav::RecoverSequenceFile(args[0]);
   if (recovered.intact) {
     std::cout << args[0] << " reads as it is (" << recovered.sequence.frames.size()

@@ -264,7 +264,7 @@ CameraCaptureResult CameraCalibrationCapture::Finish() {
     throw RefusedInput(reason);
   }
   calibration::CameraCalibrationOptions options;
-  options.min_views = std::min(kMinCalibrationViews, spec_.wanted_views);
+  options.min_views = kMinCalibrationViews;
   result.calibration = calibration::CalibrateCamera(views, result.width, result.height, options);
   result.acceptable = result.calibration.rms_px <= kMaxAcceptableRmsPx;
   result.quality = result.acceptable ? "good" : "poor";

@@ -808,8 +808,10 @@ CommandHandler::Reply CommandHandler::StartCameraCapture(const Request& request)
   if (const auto views = request.Get("Views")) {
     int value = 0;
     const auto [end, error] = std::from_chars(views->data(), views->data() + views->size(), value);
-    if (error != std::errc() || end != views->data() + views->size() || value < 5 || value > 200) {
-      return Reply::Refused(Cat("Views must be a whole number from 5 to 200, not '", *views, "'"));
+    if (error != std::errc() || end != views->data() + views->size() || value < 10 || value > 200) {
+      return Reply::Refused(
+          Cat("Views must be a whole number from 10 to 200 (fewer cannot be trusted), not '",
+              *views, "'"));
     }
     spec.wanted_views = value;
   }

@@ -54,7 +54,7 @@
 //                                             views of a calibration board in a camera device's
 //                                             frames (Camera: its name, "CamA"; Board as
 //                                             calibration/calibration_board.h: "chessboard:9x6:25";
-//                                             Views 15, 5..200), taken when they show a new tilt
+//                                             Views 15, 10..200), taken when they show a new tilt
 //                                             or a new image region
 //                                             (capture/camera_calibration_capture.h). Its
 //                                             GetCaptureProgress: Taken, Wanted, Frames, Skipped

@@ -95,6 +95,13 @@ TEST_F(SequenceRecovery, EveryCompleteFrameComesBackWhereverTheFlushWasCut) {
           << "frame " << i << " after a cut " << written << " bytes into the flush";
     }
   }
+  // New lines written over part of the old ElementDataFile line leave a torn line behind them:
+  // the frames before it still come back.
+  const std::size_t old_tail = after_20_.find("\nElementDataFile = LOCAL\n") + 1;
+  std::string overwritten = after_20_;
+  overwritten.replace(old_tail, 9, after_30_.substr(old_tail, 9));  // "Seq_Frame" over "ElementDa"
+  const RecoveredSequence from_torn = RecoverSequence(overwritten, "torn.igs.mha");
+  EXPECT_EQ(from_torn.sequence.frames.size(), 20u);
   // The flush wrote everything but the count: all 30.
   EXPECT_EQ(RecoverSequence(CrashedAfter(FlushBytes()), "x").sequence.frames.size(), 30u);
 }

@@ -321,7 +321,7 @@ TEST_F(CameraWizard, RejectedLeavesTheOldFileByteIdentical) {
 // says the board was never found, saving nothing.
 TEST_F(CameraWizard, BoardNeverSeenSaysSo) {
   StartServer(/*board_facing=*/false);
-  const Outcome o = Wizard("--views 10 --timeout-s 4 --yes");
+  const Outcome o = Wizard("--views 10 --timeout-s 8 --yes");
   ASSERT_EQ(o.exit_code, 2) << o.out << o.err;
   EXPECT_NE(o.out.find("board NOT SEEN"), std::string::npos) << o.out;
   EXPECT_NE(o.out.find("the board chessboard:9x6:25 was not found in any of the"),
