@@ -111,8 +111,9 @@ endif()
 # The command-line programs, run as real processes from bin/ on files the tests write.
 if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_support)
   # ostnav-server as a child process and programs run to their end (tests/support/).
-  add_library(ostnav_test_processes support/live_processes.cc)
+  add_library(ostnav_test_processes support/live_processes.cc support/scenario_json.cc)
   target_include_directories(ostnav_test_processes PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ostnav_test_processes PUBLIC ostnav_core)
   target_compile_definitions(ostnav_test_processes PRIVATE
     OSTNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
   ostnav_layer_tests(tools ostnav_core ostnav_registration ostnav_test_support

@@ -2,6 +2,7 @@
 // truth, written as PNG, read back by the built program as a technician would run it; its ids,
 // corners and poses checked against the truth. Also a blank image and an unreadable file.
 #include "sim/camera/tag_renderer.h"
+#include "tests/support/live_processes.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -24,20 +25,11 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-const std::string kTags = std::string(OSTNAV_BINARY_DIR) + "/bin/ostnav-tags";
 constexpr double kPi = 3.14159265358979323846;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Outcome = test::ProgramOutcome;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using test::ReadFile;
 
 // A 1280x720 webcam-like camera with mild barrel distortion.
 sim::SimCamera Camera() {
@@ -73,15 +65,7 @@ class TagsCli : public ::testing::Test {
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
 
   Outcome Run(const std::string& arguments) const {
-    const std::string out = Path("stdout.txt"), err = Path("stderr.txt");
-    const std::string command =
-        kTags + " " + arguments + " > '" + out + "' 2> '" + err + "' < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+    return test::RunProgram("ostnav-tags " + arguments, dir_ / "tags", 120);
   }
 
   void WritePng(const sim::GrayImage& image, const std::string& name) const {

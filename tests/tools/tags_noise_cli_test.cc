@@ -4,6 +4,7 @@
 // that is to the corners' true error is checked in tests/server/camera_pixel_noise_test.cc; here:
 // the program's answer, its degrees of freedom, the config line, and its refusals.
 #include "sim/camera/tag_renderer.h"
+#include "tests/support/live_processes.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -26,7 +27,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-const std::string kTags = std::string(OSTNAV_BINARY_DIR) + "/bin/ostnav-tags";
 constexpr double kPi = 3.14159265358979323846;
 const char* kIntrinsicArguments = "--fx 1000 --fy 1000 --cx 639.5 --cy 359.5";
 
@@ -37,17 +37,9 @@ constexpr const char* kLayoutJson = R"({"body": "Plate", "family": "tag36h11", "
   {"id": 12, "size_mm": 40, "translation_mm": [35, -35, 0], "rotation_deg": [0, 0, 0]},
   {"id": 13, "size_mm": 40, "translation_mm": [35, 35, 0], "rotation_deg": [0, 0, 0]}]})";
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Outcome = test::ProgramOutcome;
 
-std::string ReadFile(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using test::ReadFile;
 
 class TagsNoiseCli : public ::testing::Test {
  protected:
@@ -61,15 +53,7 @@ class TagsNoiseCli : public ::testing::Test {
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
 
   Outcome Run(const std::string& arguments) const {
-    const std::string out = Path("stdout.txt"), err = Path("stderr.txt");
-    const std::string command =
-        kTags + " " + arguments + " > '" + out + "' 2> '" + err + "' < /dev/null";
-    const int status = std::system(command.c_str());
-    Outcome o;
-    o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    o.out = ReadFile(out);
-    o.err = ReadFile(err);
-    return o;
+    return test::RunProgram("ostnav-tags " + arguments, dir_ / "tags", 120);
   }
 
   // `count` views of the plate at 450-700 mm, tilted 15-40 degrees, with the renderer's default

@@ -15,6 +15,7 @@
 #include "core/transform_repository.h"
 #include "preop/accuracy_block.h"
 #include "tests/support/live_processes.h"
+#include "tests/support/scenario_json.h"
 #include "verify/live_touches.h"
 #include "verify/s1_plan.h"
 
@@ -86,18 +87,8 @@ Rigid3 RegistrationError() {
 using test::ReadFile;
 using test::WriteFile;
 
-std::string Json3(const Eigen::Vector3d& v) {
-  std::ostringstream text;
-  text.precision(17);
-  text << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return text.str();
-}
-
-std::string JsonPose(const Rigid3& pose) {
-  const Eigen::AngleAxisd angle_axis(pose.linear());
-  return "{\"translation_mm\": " + Json3(pose.translation()) + ", \"rotation_vector_deg\": " +
-         Json3(angle_axis.axis() * angle_axis.angle() * 180 / M_PI) + "}";
-}
+using test::Json3;
+using test::JsonPose;
 
 // The touch_tour motion of the plan: each target hole touched with the shaft 10 degrees off the
 // hole's axis and rocking 12 degrees, each through hole entered along its axis.

@@ -11,6 +11,7 @@
 #include "core/sequence_file.h"
 #include "core/tcp.h"
 #include "tests/support/live_processes.h"
+#include "tests/support/scenario_json.h"
 
 #include <gtest/gtest.h>
 
@@ -54,19 +55,8 @@ const Eigen::Vector3d kBoardCentreInBoard(100.0, 62.5, 0.0);
 using test::ReadFile;
 using test::WriteFile;
 
-std::string Json3(const Eigen::Vector3d& v) {
-  std::ostringstream text;
-  text.precision(17);
-  text << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return text.str();
-}
-
-std::string JsonPose(const Rigid3& pose) {
-  const Eigen::AngleAxisd angle_axis(pose.linear());
-  return "{\"translation_mm\": " + Json3(pose.translation()) +
-         ", \"rotation_vector_deg\": " + Json3(angle_axis.axis() * angle_axis.angle() * 180 / kPi) +
-         "}";
-}
+using test::Json3;
+using test::JsonPose;
 
 // BoardToRoom (the camera is at the room's origin, looking along +z) with the board's centre at
 // (x, y, z) mm, tilted by (about_x, about_y) degrees. The board's z axis points away from the

@@ -13,6 +13,7 @@
 #include "registration/closest_point.h"
 #include "registration/triangle_mesh.h"
 #include "tests/support/live_processes.h"
+#include "tests/support/scenario_json.h"
 #include "tests/support/test_surfaces.h"
 
 #include <gtest/gtest.h>
@@ -50,19 +51,8 @@ const Rigid3 kReferenceToTracker = FromRotationVector(Eigen::Vector3d(0, -1.5707
 using test::ReadFile;
 using test::WriteFile;
 
-std::string Json3(const Eigen::Vector3d& v) {
-  std::ostringstream text;
-  text.precision(17);
-  text << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return text.str();
-}
-
-// A scenario pose {"translation_mm", "rotation_vector_deg"}.
-std::string JsonPose(const Rigid3& pose) {
-  const Eigen::AngleAxisd angle_axis(pose.linear());
-  return "{\"translation_mm\": " + Json3(pose.translation()) + ", \"rotation_vector_deg\": " +
-         Json3(angle_axis.axis() * angle_axis.angle() * 180 / M_PI) + "}";
-}
+using test::Json3;
+using test::JsonPose;
 
 // StylusToTracker with the tip at `tip_in_tracker` and the stylus turned by `rotation`.
 Rigid3 StylusWithTipAt(const Eigen::Vector3d& tip_in_tracker, const Eigen::Matrix3d& rotation) {
