@@ -18,6 +18,16 @@
 // 4.9-7.4 M, later passes 0.9-1.1 M), the final pass 2.4 M, of which about 1.5 M are the 50
 // outliers 3-20 mm off the skin (about 30 k instructions each, with or without the exact answer
 // as hint: the search ball is that wide).
+// Measured 2026-12-13 16:00 at load 8-15 (callgrind over the 10 cases of /150 once each, and CPU
+// time of the old and new binaries run alternately): 18.0 M instructions per registration
+// (before 19.2 M): -4.8 % from a flat cylinder about each leaf's mean normal in the tree search
+// (registration/closest_point.cc; the outliers of the final pass visit 37 leaves each without
+// it), -1.5 % from not zeroing the gathering buffer of each query; iterations and accuracy
+// unchanged (0.054 deg / 0.029 mm, the same poses). CPU time about 5 % lower, within the noise of
+// the loaded machine. Tried and not kept: the balls of each surface cube's list copied beside it
+// as float arrays and tested 8 at a time with SSE (-10 % instructions but 5-10 % slower: 19 MB
+// more to read), per-triangle plane+ball bounds for searches wider than 1 or 3 mm (0 and -0.4 %),
+// the mesh index moved out of the 104-byte triangle (+4 % instructions).
 #include "registration/closest_point.h"
 #include "registration/icp.h"
 #include "tests/support/test_surfaces.h"

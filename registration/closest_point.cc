@@ -154,6 +154,7 @@ ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
   std::vector<int> order(static_cast<size_t>(n));
   for (int t = 0; t < n; ++t) order[static_cast<size_t>(t)] = t;
   nodes_.reserve(static_cast<size_t>(2 * n / kLeafSize + 1));  // about n / 2 nodes
+  leaves_.reserve(static_cast<size_t>(2 * n / kLeafSize + 1));
   root_ = Build(order, centroids, 0, n, unordered);
 
   triangles_.resize(static_cast<size_t>(n));
@@ -224,6 +225,7 @@ void ClosestPointTree::BuildCells(const std::vector<Eigen::Vector3d>& lower,
     if (listed <= kMaxCellsPerTriangle * static_cast<double>(n) + 64) break;
     cell_mm_ *= 1.5;
   }
+  cell_per_mm_ = 1 / cell_mm_;
   auto for_each_cube = [&](size_t t, auto&& visit) {
     double first[3], last[3];
     for (int k = 0; k < 3; ++k) range(t, k, first[k], last[k]);
@@ -275,12 +277,71 @@ const ClosestPointTree::CellSlot* ClosestPointTree::FindCell(const Eigen::Vector
                                                              Eigen::Vector3d& cell_lower) const {
   double index[3];
   for (int k = 0; k < 3; ++k) {
-    index[k] = std::floor((p[k] - cell_origin_[k]) / cell_mm_);
+    // A product, not a quotient (a division takes tens of cycles): a query that rounding puts in
+    // the neighbouring cube is still only answered from a list if its ball fits that cube.
+    index[k] = std::floor((p[k] - cell_origin_[k]) * cell_per_mm_);
     if (!(index[k] >= 0 && index[k] < kCellLimit)) return nullptr;
     cell_lower[k] = cell_origin_[k] + index[k] * cell_mm_;
   }
   const CellSlot& slot = cell_slots_[CellSlotOf(CellKey(index[0], index[1], index[2]))];
   return slot.count != 0 ? &slot : nullptr;
+}
+
+ClosestPointTree::Leaf ClosestPointTree::MakeLeaf(const std::vector<int>& order, int begin, int end,
+                                                  const std::vector<Triangle>& unordered) {
+  Leaf leaf;
+  leaf.first = begin;
+  leaf.count = end - begin;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // area-weighted
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (int i = begin; i < end; ++i) {
+    const Triangle& t = unordered[static_cast<size_t>(order[static_cast<size_t>(i)])];
+    normal += (t.b - t.a).cross(t.c - t.a);
+    center += t.a + t.b + t.c;
+  }
+  const Eigen::Vector3f center_f = (center / (3.0 * (end - begin))).cast<float>();
+  for (int k = 0; k < 3; ++k) leaf.center[k] = center_f[k];
+  constexpr float kInfinity = std::numeric_limits<float>::infinity();
+  if (!(normal.norm() > 0)) {
+    for (double& n : leaf.normal) n = 0;
+    leaf.lower = -kInfinity;
+    leaf.upper = kInfinity;
+    leaf.radius = kInfinity;
+    return leaf;
+  }
+  normal.normalize();
+  const Eigen::Vector3d c = center_f.cast<double>();
+  double lower = std::numeric_limits<double>::infinity(), upper = -lower, radius2 = 0;
+  for (int i = begin; i < end; ++i) {
+    const Triangle& t = unordered[static_cast<size_t>(order[static_cast<size_t>(i)])];
+    for (const Eigen::Vector3d* corner : {&t.a, &t.b, &t.c}) {
+      const Eigen::Vector3d v = *corner - c;
+      const double along = normal.dot(v);
+      lower = std::min(lower, along);
+      upper = std::max(upper, along);
+      radius2 = std::max(radius2, v.squaredNorm() - along * along);
+    }
+  }
+  for (int k = 0; k < 3; ++k) leaf.normal[k] = normal[k];
+  // Outwards by far more than the rounding of these sums (1e-13 mm).
+  leaf.lower = std::nextafter(static_cast<float>(lower - kRoundingMarginMm), -kInfinity);
+  leaf.upper = std::nextafter(static_cast<float>(upper + kRoundingMarginMm), kInfinity);
+  leaf.radius =
+      std::nextafter(static_cast<float>(std::sqrt(radius2) + kRoundingMarginMm), kInfinity);
+  return leaf;
+}
+
+double ClosestPointTree::LeafBound2(const Eigen::Vector3d& query, const Leaf& leaf) {
+  const double vx = query.x() - leaf.center[0];
+  const double vy = query.y() - leaf.center[1];
+  const double vz = query.z() - leaf.center[2];
+  const double along = leaf.normal[0] * vx + leaf.normal[1] * vy + leaf.normal[2] * vz;
+  const double off_slab = std::max({leaf.lower - along, along - leaf.upper, 0.0});
+  const double across = std::sqrt(std::max(vx * vx + vy * vy + vz * vz - along * along, 0.0));
+  const double off_disc = std::max(across - leaf.radius, 0.0);
+  // Less a margin for the rounding of these few operations.
+  const double bound = std::sqrt(off_slab * off_slab + off_disc * off_disc) - kRoundingMarginMm;
+  return bound > 0 ? bound * bound : 0.0;
 }
 
 // Builds the subtree over order[begin, end), reordering `order` so that every leaf's triangles
@@ -317,8 +378,9 @@ ClosestPointTree::Child ClosestPointTree::Build(std::vector<int>& order,
   int axis = 0;
   const double extent = (centroid_upper - centroid_lower).maxCoeff(&axis);
   if (end - begin <= kLeafSize || extent <= 0) {
-    child.index = begin;
+    child.index = static_cast<int>(leaves_.size());
     child.count = end - begin;
+    leaves_.push_back(MakeLeaf(order, begin, end, unordered));
     return child;
   }
   const int middle = begin + (end - begin) / 2;
@@ -517,8 +579,13 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, int& 
 
   // Depth-first, nearer child first; a subtree whose box is no nearer than the bound cannot hold
   // a nearer point. Leaves are tested as soon as they are reached.
-  auto test_leaf = [&](const Child& leaf) {
-    for (int i = leaf.index; i < leaf.index + leaf.count; ++i) test_triangle(i);
+  auto test_leaf = [&](const Child& child) {
+    const Leaf& leaf = leaves_[static_cast<size_t>(child.index)];
+    // Far from the surface (the first coarse pass, outliers at the final pose) the cylinder prunes
+    // leaves whose box and balls do not: 5 % fewer instructions per ICP registration; near it the
+    // test costs about what it saves, so it is not kept for far queries only (bench/icp_bench.cc).
+    if (LeafBound2(query, leaf) >= bound2) return;
+    for (int i = leaf.first; i < leaf.first + leaf.count; ++i) test_triangle(i);
   };
   struct Entry {
     int node;
@@ -562,7 +629,7 @@ void ClosestPointTree::Gathering::Add(double d2, int triangle, double bound2) {
     // outlier far off the skin) and there is no neighbourhood to be had.
     int kept = 0;
     for (int k = 0; k < count; ++k) {
-      if (items[k].first < bound2) items[kept++] = items[k];
+      if (items[k].d2 < bound2) items[kept++] = items[k];
     }
     count = kept;
     if (count == kMaxGathered) {
@@ -579,7 +646,7 @@ void ClosestPointTree::Gather(Gathering& gathering, int best, double best_d2, do
   const double bound = distance + gathering.margin;
   int count = 0;
   for (int k = 0; k < gathering.count; ++k) {
-    if (gathering.items[k].first <= bound * bound) gathering.items[count++] = gathering.items[k];
+    if (gathering.items[k].d2 <= bound * bound) gathering.items[count++] = gathering.items[k];
   }
   if (gathering.overflow || count == 0) {
     // No certificate, but the nearest triangle is still a good hint for the next search.
@@ -588,19 +655,22 @@ void ClosestPointTree::Gather(Gathering& gathering, int best, double best_d2, do
     neighbourhood.triangles_[0] = best;
     return;
   }
-  std::sort(gathering.items, gathering.items + count);
+  std::sort(gathering.items, gathering.items + count,
+            [](const Gathering::Item& x, const Gathering::Item& y) {
+              return x.d2 < y.d2 || (x.d2 == y.d2 && x.triangle < y.triangle);
+            });
   neighbourhood.reach_mm_ = reach_mm;
   if (count > Neighbourhood::kCapacity) {
     // Keep the nearest kCapacity; they certify queries while d + 2 |q - c| stays below the
     // distance of the first one left out (less a margin for rounding).
-    const double first_left_out = std::sqrt(gathering.items[Neighbourhood::kCapacity].first);
+    const double first_left_out = std::sqrt(gathering.items[Neighbourhood::kCapacity].d2);
     neighbourhood.reach_mm_ =
         std::min(reach_mm, (first_left_out - distance) / 2 - kRoundingMarginMm);
     count = Neighbourhood::kCapacity;
   }
   neighbourhood.count_ = count;
   for (int k = 0; k < count; ++k) {
-    neighbourhood.triangles_[static_cast<size_t>(k)] = gathering.items[k].second;
+    neighbourhood.triangles_[static_cast<size_t>(k)] = gathering.items[k].triangle;
   }
 }
 

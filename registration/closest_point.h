@@ -3,14 +3,15 @@
 // at the vertices), with the triangle it lies on and that triangle's normal.
 //
 // ClosestPointTree is built once over the triangles of a mesh (an axis-aligned bounding-box tree,
-// median split, a few triangles per leaf, and surface cells: a hashed grid of cubes near the
-// surface, each listing the triangles near it, which answer queries near the surface from one
-// list without descending the tree) and then answers many queries; a query may pass a hint
-// (the triangle found for a nearby point, e.g. the same point in the previous ICP iteration),
-// whose distance bounds the search from the start, or a Neighbourhood gathered around an earlier
-// query, which answers later queries close by without searching the tree, still exactly. The
-// point-triangle distance is Ericson's Voronoi-region method (Real-Time Collision Detection, 2005,
-// section 5.1.5). Everything is in the frame of the mesh, in millimetres.
+// median split, a few triangles per leaf, each leaf also bounded by a flat cylinder about its mean
+// normal, and surface cells: a hashed grid of cubes near the surface, each listing the triangles
+// near it, which answer queries near the surface from one list without descending the tree) and
+// then answers many queries; a query may pass a hint (the triangle found for a nearby point, e.g.
+// the same point in the previous ICP iteration), whose distance bounds the search from the start,
+// or a Neighbourhood gathered around an earlier query, which answers later queries close by
+// without searching the tree, still exactly. The point-triangle distance is Ericson's
+// Voronoi-region method (Real-Time Collision Detection, 2005, section 5.1.5). Everything is in the
+// frame of the mesh, in millimetres.
 
 #include "registration/triangle_mesh.h"
 
@@ -106,9 +107,9 @@ class ClosestPointTree {
 
  private:
   // A subtree: its bounding box (float, rounded outwards, so it still encloses the triangles)
-  // and either an inner node (count == 0, index into nodes_) or a leaf (count triangles from
-  // index, in tree order). An inner node holds both children's boxes, so that deciding where
-  // to descend reads one 64-byte node.
+  // and either an inner node (count == 0, index into nodes_) or a leaf (count > 0 triangles,
+  // index into leaves_). An inner node holds both children's boxes, so that deciding where to
+  // descend reads one 64-byte node.
   struct Child {
     float lower[3];
     float upper[3];
@@ -117,6 +118,17 @@ class ClosestPointTree {
   };
   struct Node {
     Child children[2];
+  };
+  // A leaf: its triangles (count from first, in tree order) and a flat cylinder that holds them,
+  // about the leaf's mean normal: along the normal within [lower, upper] of `center`, across it
+  // within `radius`. Far from the surface the box of a leaf on a slanted patch is a poor bound and
+  // the balls of its triangles overlap the query's; the cylinder is tight. Rounded outwards.
+  struct Leaf {
+    double normal[3];  // unit; zero for a leaf of zero-area triangles (the cylinder is then void)
+    float center[3];
+    float lower, upper, radius;
+    int first;
+    int count;
   };
   // A ball around each triangle (float, radius rounded outwards): the distance to its centre
   // less the radius bounds the distance from below, read before the triangle itself.
@@ -136,7 +148,13 @@ class ClosestPointTree {
   struct Gathering {
     static constexpr int kMaxGathered = 4 * Neighbourhood::kCapacity;
     double margin = 0;
-    std::pair<double, int> items[kMaxGathered];
+    // Left uninitialised (no default member values): a search fills only what it uses, and
+    // zeroing 1.5 kB per query costs about 1 % of an ICP registration.
+    struct Item {
+      double d2;
+      int triangle;
+    };
+    Item items[kMaxGathered];
     int count = 0;
     bool overflow = false;
     void Add(double d2, int triangle, double bound2);
@@ -172,17 +190,23 @@ class ClosestPointTree {
   const CellSlot* FindCell(const Eigen::Vector3d& p, Eigen::Vector3d& cell_lower) const;
   size_t CellSlotOf(std::uint64_t key) const;
 
+  static Leaf MakeLeaf(const std::vector<int>& order, int begin, int end,
+                       const std::vector<Triangle>& unordered);
+  // A lower bound of the squared distance from `query` to the triangles of `leaf`.
+  static double LeafBound2(const Eigen::Vector3d& query, const Leaf& leaf);
   Child Build(std::vector<int>& order, std::vector<Eigen::Vector3d>& centroids, int begin, int end,
               const std::vector<Triangle>& unordered);
 
   Child root_;
   std::vector<Node> nodes_;
+  std::vector<Leaf> leaves_;
   std::vector<Triangle> triangles_;       // tree order
   std::vector<int> tree_position_;        // mesh triangle index -> tree order
   std::vector<Eigen::Vector3d> normals_;  // by mesh triangle index
   std::vector<Sphere> spheres_;           // tree order
 
   double cell_mm_ = 1;
+  double cell_per_mm_ = 1;  // 1 / cell_mm_
   double cell_margin_mm_ = 0;
   Eigen::Vector3d cell_origin_ = Eigen::Vector3d::Zero();
   std::vector<CellSlot> cell_slots_;  // a power of two of them, at most half full
