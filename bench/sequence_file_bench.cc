@@ -1,6 +1,7 @@
 // Reading and writing a real PLUS recording (TransformInterpolationTest.igs.mha: 500 frames, two
 // transforms, free text, zlib-compressed pixels), in memory. Reports ns_per_frame.
-// And what a recorder's periodic flush costs as the recording grows (BM_RecorderFlush).
+// And what a recorder's periodic flush costs as the recording grows (BM_RecorderFlush), and an
+// image recording's (BM_ImageRecorderFlush).
 #include "core/atomic_file.h"
 #include "core/logging.h"
 #include "core/sequence_file.h"
@@ -11,6 +12,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -105,6 +107,47 @@ void BM_RecorderFlush(benchmark::State& state) {
 BENCHMARK(BM_RecorderFlush)
     ->Arg(1000)
     ->Arg(100000)
+    ->ArgName("frames")
+    ->Unit(benchmark::kMillisecond);
+
+// One periodic flush of an image recording (640 x 480 MET_UCHAR frames, 300 kB each) holding
+// `frames` frames: 5 new frames appended and flushed. The writer is rebuilt outside the timing
+// whenever the recording has grown by 5 frames over `frames`. Arg: frames already in the file.
+void BM_ImageRecorderFlush(benchmark::State& state) {
+  const std::size_t frames = static_cast<std::size_t>(state.range(0));
+  constexpr std::size_t kNewFrames = 5;
+  ostnav::Sequence header;
+  header.pixels.width = 640;
+  header.pixels.height = 480;
+  const std::vector<std::uint8_t> image(640 * 480, 0x5a);
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() /
+      ("ostnav_image_flush_bench_" + std::to_string(::getpid()) + ".mha");
+  std::unique_ptr<ostnav::SequenceWriter> writer;
+  const auto start_recording = [&] {
+    writer = std::make_unique<ostnav::SequenceWriter>(path, header);
+    for (std::size_t i = 0; i < frames; ++i) writer->Append(RecordedFrame(i), image);
+    writer->Flush();
+  };
+  start_recording();
+  for (auto _ : state) {
+    if (writer->frame_count() > frames + kNewFrames) {
+      state.PauseTiming();
+      start_recording();
+      state.ResumeTiming();
+    }
+    for (std::size_t i = 0; i < kNewFrames; ++i) {
+      writer->Append(RecordedFrame(writer->frame_count()), image);
+    }
+    writer->Flush();
+  }
+  writer.reset();
+  std::filesystem::remove(path);
+  state.counters["file_MB"] = static_cast<double>(frames * image.size()) / 1e6;
+}
+BENCHMARK(BM_ImageRecorderFlush)
+    ->Arg(10)
+    ->Arg(100)
     ->ArgName("frames")
     ->Unit(benchmark::kMillisecond);
 

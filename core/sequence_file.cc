@@ -702,11 +702,9 @@ std::string CountValue(std::uint64_t count, CountPadding padding) {
   return value;
 }
 
-// The pixel block of `frame_count` frames as the file holds it (zlib-compressed if asked).
-// Throws SequenceFileError if the bytes do not fit the geometry.
-std::vector<std::uint8_t> PixelBlock(const SequencePixels& pixels, std::size_t frame_count,
-                                     const std::vector<std::uint8_t>& pixel_bytes,
-                                     const SequenceWriteOptions& options) {
+// Throws SequenceFileError if `pixel_bytes` do not fit the geometry of `frame_count` frames.
+void CheckPixelBytes(const SequencePixels& pixels, std::size_t frame_count,
+                     const std::vector<std::uint8_t>& pixel_bytes) {
   CheckGeometry(pixels);
   const std::optional<std::uint64_t> expected = PixelBlockSize(pixels, frame_count);
   if (!expected || *expected != pixel_bytes.size()) {
@@ -716,6 +714,14 @@ std::vector<std::uint8_t> PixelBlock(const SequencePixels& pixels, std::size_t f
               " channels of " + pixels.element_type + " need " +
               (expected ? std::to_string(*expected) : std::string("too many")));
   }
+}
+
+// The pixel block of `frame_count` frames as the file holds it (zlib-compressed if asked).
+// Throws SequenceFileError if the bytes do not fit the geometry.
+std::vector<std::uint8_t> PixelBlock(const SequencePixels& pixels, std::size_t frame_count,
+                                     const std::vector<std::uint8_t>& pixel_bytes,
+                                     const SequenceWriteOptions& options) {
+  CheckPixelBytes(pixels, frame_count, pixel_bytes);
   return options.compress ? Deflate(pixel_bytes) : pixel_bytes;
 }
 
@@ -879,6 +885,7 @@ SequenceWriter::SequenceWriter(std::filesystem::path path, const Sequence& heade
   if (!frame_size || !total || header.pixels.bytes.size() != *total) {
     FailWrite("the initial pixel block does not match its frames");
   }
+  appends_in_place_ = *frame_size == 0;
   for (std::size_t i = 0; i < header.frames.size(); ++i) {
     const auto first = header.pixels.bytes.begin() + static_cast<std::ptrdiff_t>(i * *frame_size);
     Append(header.frames[i],
@@ -894,6 +901,8 @@ SequenceWriter::SequenceWriter(SequenceWriter&& other) noexcept
     : path_(std::move(other.path_)),
       options_(other.options_),
       header_(std::move(other.header_)),
+      appends_in_place_(other.appends_in_place_),
+      flushed_lines_(std::move(other.flushed_lines_)),
       unflushed_lines_(std::move(other.unflushed_lines_)),
       pixels_(std::move(other.pixels_)),
       frame_count_(other.frame_count_),
@@ -907,6 +916,8 @@ SequenceWriter& SequenceWriter::operator=(SequenceWriter&& other) noexcept {
     path_ = std::move(other.path_);
     options_ = other.options_;
     header_ = std::move(other.header_);
+    appends_in_place_ = other.appends_in_place_;
+    flushed_lines_ = std::move(other.flushed_lines_);
     unflushed_lines_ = std::move(other.unflushed_lines_);
     pixels_ = std::move(other.pixels_);
     frame_count_ = other.frame_count_;
@@ -930,33 +941,57 @@ void SequenceWriter::Append(const SequenceFrame& frame,
 }
 
 void SequenceWriter::Flush() const {
-  if (file_.fd >= 0 && file_.frames == frame_count_) return;  // the file is up to date
-  const std::vector<std::uint8_t> block =
-      PixelBlock(header_.pixels, frame_count_, pixels_, options_);
-  if (file_.fd < 0) {
-    // The first flush writes the whole file atomically, then keeps it open for appending.
-    CountOffsets offsets;
-    std::string contents = FormatHeader(header_, frame_count_, options_.compress, block.size(),
-                                        CountPadding::kFixedWidth, &offsets);
-    contents += unflushed_lines_;
-    const std::size_t tail = contents.size();
-    AppendPixelBlock(contents, block);
-    try {
-      WriteFileAtomically(path_, contents, /*keep_previous=*/false);
-    } catch (const std::runtime_error& e) {
-      throw SequenceFileError(e.what());
-    }
+  if (file_.written && file_.frames == frame_count_) return;  // the file is up to date
+  if (file_.written && appends_in_place_) {
+    AppendInPlace();
+  } else {
+    RewriteWhole();
+  }
+}
+
+void SequenceWriter::RewriteWhole() const {
+  CheckPixelBytes(header_.pixels, frame_count_, pixels_);
+  const std::vector<std::uint8_t> deflated =
+      options_.compress ? Deflate(pixels_) : std::vector<std::uint8_t>{};
+  const std::vector<std::uint8_t>& block = options_.compress ? deflated : pixels_;
+  // Tracking recordings keep fixed-width counts for the in-place appends that follow; image
+  // recordings are written as WriteSequenceFile writes them.
+  CountOffsets offsets;
+  std::string contents =
+      FormatHeader(header_, frame_count_, options_.compress, block.size(),
+                   appends_in_place_ ? CountPadding::kFixedWidth : CountPadding::kIgsio, &offsets);
+  contents.reserve(contents.size() + flushed_lines_.size() + unflushed_lines_.size() +
+                   kDataFileLine.size() + block.size());
+  contents += flushed_lines_;
+  contents += unflushed_lines_;
+  const std::size_t tail = contents.size();
+  AppendPixelBlock(contents, block);
+  try {
+    WriteFileAtomically(path_, contents, /*keep_previous=*/false);
+  } catch (const std::runtime_error& e) {
+    throw SequenceFileError(e.what());
+  }
+  if (appends_in_place_) {
+    // Kept open for the appends; the lines written need not be kept.
     const int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
     if (fd < 0) {
       throw SequenceFileError(path_.string() +
                               ": cannot open for appending: " + std::strerror(errno));
     }
-    file_ = OnDisk{fd, frame_count_, tail, offsets.frame_count, offsets.compressed_size};
-    unflushed_lines_.clear();
-    return;
+    file_ = OnDisk{true, fd, frame_count_, tail, offsets.frame_count, offsets.compressed_size};
+  } else {
+    flushed_lines_ += unflushed_lines_;  // the next flush writes them again
+    file_ = OnDisk{true, -1, frame_count_, tail, 0, 0};
   }
-  // Later flushes overwrite only the tail (from the old ElementDataFile line on: the new frame
-  // lines, ElementDataFile, the pixel block), then the fixed-width counts in the header.
+  unflushed_lines_.clear();
+}
+
+void SequenceWriter::AppendInPlace() const {
+  // Tracking only (no pixel bytes; compressed, the empty block's few bytes of zlib stream): the
+  // tail is written from the old ElementDataFile line on (the new frame lines, ElementDataFile,
+  // the pixel block), then the fixed-width counts in the header.
+  const std::vector<std::uint8_t> block =
+      PixelBlock(header_.pixels, frame_count_, pixels_, options_);
   std::string tail = unflushed_lines_;
   AppendPixelBlock(tail, block);
   WriteAt(file_.fd, tail, file_.tail, path_);

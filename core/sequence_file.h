@@ -130,23 +130,27 @@ std::string FormatSequence(const Sequence& sequence, const SequenceWriteOptions&
 void WriteSequenceFile(const std::filesystem::path& path, const Sequence& sequence,
                        const SequenceWriteOptions& options = {});
 
-// For recorders: frames are appended as they arrive and written to the file on Flush(), which
-// costs what the new frames cost, not what the whole recording does. Each frame's lines are
-// formatted once, when it is appended, and kept only until they are flushed.
+// For recorders: frames are appended as they arrive and written to the file on Flush(). Each
+// frame's lines are formatted once, when it is appended. After every flush the file is a complete
+// PLUS sequence file of every frame so far; a crash between flushes loses only the frames
+// appended since the last one. The first flush writes the whole file atomically
+// (core/atomic_file.h); later ones depend on whether the recording has pixels:
 //
-// The first flush writes the whole file atomically (core/atomic_file.h). Later flushes extend it
-// in place: the frame lines, `ElementDataFile = LOCAL` and the pixel block are written from
-// where the old `ElementDataFile` line stood, then DimSize's frame count (and CompressedDataSize)
-// are rewritten in the header, where they stand in fixed-width fields (the value, then spaces
-// to 20 characters, which PLUS and our reader trim), and the file is synced. After every flush
-// the file is a complete PLUS sequence file of every frame so far; a crash between flushes loses
-// only the frames appended since the last one. (A crash within a flush, between its writes, can
-// leave a file whose DimSize disagrees with its frames; the reader refuses it with the line,
-// and core/sequence_recovery.h (`ostnav-seq recover`) saves every complete frame.)
-//
-// The pixel block follows the frame lines, so each flush writes it again (and compresses it
-// again if asked): tracking-only recordings (0 x 0 pixels, as the server and simulator write)
-// carry none, one dummy byte a frame is cheap, but images make every flush cost their size.
+// - Tracking-only recordings (no pixel bytes: 0 x 0 frames, as the server and simulator write)
+//   are extended in place, at the cost of the new frames, not of the whole recording: the frame
+//   lines and `ElementDataFile = LOCAL` are written from where the old `ElementDataFile` line
+//   stood, then DimSize's frame count (and CompressedDataSize) are rewritten in the header, where
+//   they stand in fixed-width fields (the value, then spaces to 20 characters, which PLUS and our
+//   reader trim), and the file is synced. A crash within such a flush, between its writes, can
+//   leave a file whose DimSize disagrees with its frames; the reader refuses it with the line,
+//   and core/sequence_recovery.h (`ostnav-seq recover`) saves every complete frame. Only the new
+//   frames' lines are kept in memory.
+// - Recordings with pixels (images, or PLUS's one dummy byte per frame) are rewritten whole and
+//   atomically at every flush, as WriteSequenceFile writes them: the pixel block follows the frame
+//   lines, so an append would overwrite it in place, and an image block cut short by a crash
+//   cannot be told from a whole one (recovery refuses images). Every flush costs the size of the
+//   recording, and every frame's lines are kept in memory (small beside its pixels, which are
+//   kept too).
 class SequenceWriter {
  public:
   // `header` gives the header fields and the pixel geometry (width, height, element type,
@@ -171,9 +175,13 @@ class SequenceWriter {
   void Flush() const;
 
  private:
+  void RewriteWhole() const;   // the first flush, and every flush of a recording with pixels
+  void AppendInPlace() const;  // later flushes of a tracking-only recording
+
   // What the file holds since the last flush, and where its growing parts stand.
   struct OnDisk {
-    int fd = -1;                      // open for writing after the first flush
+    bool written = false;             // the first flush is done
+    int fd = -1;                      // tracking only: open for appending after the first flush
     std::size_t frames = 0;           // frames in the file
     std::size_t tail = 0;             // offset of the `ElementDataFile = LOCAL` line
     std::size_t frame_count = 0;      // offset of DimSize's frame count field
@@ -183,6 +191,8 @@ class SequenceWriter {
   std::filesystem::path path_;
   SequenceWriteOptions options_;
   Sequence header_;                      // header fields and pixel geometry; no frames
+  bool appends_in_place_ = true;         // no pixel bytes: later flushes append (see above)
+  mutable std::string flushed_lines_;    // with pixels: the lines of the frames in the file
   mutable std::string unflushed_lines_;  // FormatFrameFields of the frames not yet in the file
   std::vector<std::uint8_t> pixels_;     // every frame's pixel bytes, in order
   std::size_t frame_count_ = 0;

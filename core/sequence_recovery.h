@@ -1,9 +1,10 @@
 #pragma once
 // Recovery of a PLUS sequence file cut short: a recording whose writer died inside a flush (a power
 // loss, a full disk) or whose header count was not rewritten. SequenceWriter (sequence_file.h)
-// extends a recording in place: the new frame lines, then `ElementDataFile = LOCAL`, then the
-// header's frame count. A crash between those writes leaves a file ReadSequenceFile refuses
-// (rightly: it does not say what it holds), although every frame flushed before is still there.
+// extends a tracking recording in place (one with pixels it rewrites atomically): the new frame
+// lines, then `ElementDataFile = LOCAL`, then the header's frame count. A crash between those
+// writes leaves a file ReadSequenceFile refuses (rightly: it does not say what it holds), although
+// every frame flushed before is still there.
 //
 //   const RecoveredSequence recovered = RecoverSequenceFile("session.igs.mha");
 //   WriteSequenceFile("session-recovered.igs.mha", recovered.sequence);

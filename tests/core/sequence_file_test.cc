@@ -18,6 +18,7 @@
 #include <map>
 #include <numeric>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace ostnav {
@@ -427,48 +428,79 @@ ino_t InodeOf(const std::filesystem::path& path) {
   return info.st_ino;
 }
 
-class SequenceWriterFlush : public testing::TestWithParam<bool> {};  // compressed or not
+// Without pixel bytes: a tracking-only recording as the server writes it (0 x 0 frames).
+Sequence WithoutPixels(Sequence sequence) {
+  sequence.pixels.width = 0;
+  sequence.pixels.height = 0;
+  sequence.pixels.bytes.clear();
+  return sequence;
+}
 
-TEST_P(SequenceWriterFlush, EveryFlushLeavesAFileOfAllFramesSoFarAndOnlyAppends) {
-  const bool compress = GetParam();
+// Compressed or not; tracking-only (no pixel bytes) or with pixels (the file's 1 x 1 MET_UCHAR
+// frames: any pixel bytes make a recording one that is rewritten whole).
+class SequenceWriterFlush : public testing::TestWithParam<std::tuple<bool, bool>> {};
+
+TEST_P(SequenceWriterFlush, EveryFlushLeavesAFileOfAllFramesSoFar) {
+  const auto [compress, with_pixels] = GetParam();
   const TempFolder folder("ostnav_seq_append");
   const std::filesystem::path path = folder.path / "recording.igs.mha";
-  const Sequence original = ReadSequenceFile(DataPath("SyntheticTrackerBuffer20.igs.mha"));
-  Sequence header = FirstFrames(original, 0);
-  SequenceWriter writer(path, header, {compress});
+  const std::filesystem::path old_file = folder.path / "old.igs.mha";  // a link to the old inode
+  const Sequence read = ReadSequenceFile(DataPath("SyntheticTrackerBuffer20.igs.mha"));
+  const Sequence original = with_pixels ? read : WithoutPixels(read);
+  auto pixels_of = [&](std::size_t i) {
+    return with_pixels ? std::vector<std::uint8_t>{original.pixels.bytes[i]}
+                       : std::vector<std::uint8_t>{};
+  };
+  auto first_frames = [&](std::size_t count) { return FirstFrames(original, count); };
+  SequenceWriter writer(path, first_frames(0), {compress});
   writer.Flush();  // as the recorder does: an empty, readable file at the start
   EXPECT_EQ(ReadSequenceFile(path).frames.size(), 0u);
   const ino_t inode = InodeOf(path);
   std::string previous = ReadFile(path);
   std::size_t flushes = 0;
   for (std::size_t i = 0; i < original.frames.size(); ++i) {
-    writer.Append(original.frames[i], {original.pixels.bytes[i]});
+    writer.Append(original.frames[i], pixels_of(i));
     if (i % 3 != 1 && i + 1 != original.frames.size()) continue;
+    std::filesystem::remove(old_file);
+    std::filesystem::create_hard_link(path, old_file);
     writer.Flush();
     ++flushes;
     const std::string bytes = ReadFile(path);
-    ExpectIdentical(FirstFrames(original, i + 1), ParseSequence(bytes, path.string()));
-    // Appended in place: the same file, and everything before the old ElementDataFile line is
-    // as it was but for the counts, which keep their width.
-    EXPECT_EQ(InodeOf(path), inode);
-    const std::size_t old_tail = previous.find("\nElementDataFile = LOCAL\n") + 1;
-    ASSERT_GT(bytes.size(), old_tail);
-    std::size_t differing = 0;
-    for (std::size_t k = 0; k < old_tail; ++k) differing += bytes[k] != previous[k];
-    EXPECT_LE(differing, compress ? 8u : 4u) << "after frame " << i;
-    const std::size_t dim_size = bytes.find("\nDimSize = ");
-    EXPECT_EQ(bytes.find('\n', dim_size + 1) - dim_size,
-              std::strlen("\nDimSize = 1 1 ") + 20)  // the frame count in 20 characters
-        << bytes.substr(dim_size, 40);
+    ExpectIdentical(first_frames(i + 1), ParseSequence(bytes, path.string()));
+    if (with_pixels) {
+      // Rewritten whole into a new file renamed over the old one: the old inode was never
+      // written to (a crash inside the flush leaves the old file whole), and the new file is
+      // what WriteSequenceFile writes.
+      EXPECT_EQ(ReadFile(old_file), previous) << "after frame " << i;
+      EXPECT_NE(InodeOf(path), InodeOf(old_file));
+      EXPECT_EQ(bytes, FormatSequence(first_frames(i + 1), {compress}));
+    } else {
+      // Appended in place: the same file, and everything before the old ElementDataFile line is
+      // as it was but for the counts, which keep their width.
+      EXPECT_EQ(InodeOf(path), inode);
+      EXPECT_EQ(InodeOf(old_file), inode);
+      const std::size_t old_tail = previous.find("\nElementDataFile = LOCAL\n") + 1;
+      ASSERT_GT(bytes.size(), old_tail);
+      std::size_t differing = 0;
+      for (std::size_t k = 0; k < old_tail; ++k) differing += bytes[k] != previous[k];
+      EXPECT_LE(differing, compress ? 8u : 4u) << "after frame " << i;
+      const std::size_t dim_size = bytes.find("\nDimSize = ");
+      EXPECT_EQ(bytes.find('\n', dim_size + 1) - dim_size,
+                std::strlen("\nDimSize = 0 0 ") + 20)  // the frame count in 20 characters
+          << bytes.substr(dim_size, 40);
+    }
     previous = bytes;
   }
   EXPECT_EQ(flushes, 7u);
   ExpectIdentical(original, ReadSequenceFile(path));
+  const ino_t last_inode = InodeOf(path);
   writer.Flush();  // nothing new: the file stays as it is
   EXPECT_EQ(ReadFile(path), previous);
+  EXPECT_EQ(InodeOf(path), last_inode);
 }
 
-INSTANTIATE_TEST_SUITE_P(CompressedOrNot, SequenceWriterFlush, testing::Bool());
+INSTANTIATE_TEST_SUITE_P(CompressedOrNotWithPixelsOrNot, SequenceWriterFlush,
+                         testing::Combine(testing::Bool(), testing::Bool()));
 
 // A tracking-only recording as the server writes it (no pixel bytes), flushed often: each flush
 // reads back with every frame so far, bit for bit.
