@@ -384,6 +384,17 @@ std::optional<Rigid3> InterpolateTimedPose(const std::vector<TimedPose>& samples
   return pose;
 }
 
+double TrackerMaxGapS(std::span<const TimedPose> samples, const HandEyeTimeOffsetOptions& options) {
+  if (samples.size() < 2) return options.min_gap_s;
+  std::vector<double> intervals;
+  intervals.reserve(samples.size() - 1);
+  for (std::size_t i = 1; i < samples.size(); ++i)
+    intervals.push_back(samples[i].timestamp_s - samples[i - 1].timestamp_s);
+  const auto median = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
+  std::nth_element(intervals.begin(), median, intervals.end());
+  return std::max(options.min_gap_s, options.max_gap_periods * *median);
+}
+
 namespace {
 
 // The RMS disagreement (rad) between the angles of the camera's relative rotations and the
@@ -394,13 +405,13 @@ struct AngleAgreement {
   const std::vector<Eigen::Quaterniond>& camera;
   const std::vector<double>& camera_times;
   const HandEyeTimeOffsetOptions& options;
+  double max_gap_s;
   static constexpr double kCapRad = 0.05;
 
   double Rms(double offset_s, int* comparisons) const {
     std::vector<Eigen::Quaterniond> tracker_at;
     for (double t : camera_times) {
-      const std::optional<Rigid3> pose =
-          InterpolateTimedPose(tracker, t + offset_s, options.max_gap_s);
+      const std::optional<Rigid3> pose = InterpolateTimedPose(tracker, t + offset_s, max_gap_s);
       // The caller kept only times covered at every offset searched; never dereference an
       // empty one all the same (a gap shorter than the search range).
       tracker_at.emplace_back(pose ? Eigen::Quaterniond(pose->linear())
@@ -429,14 +440,15 @@ struct AngleAgreement {
 HandEyeTimeOffset EstimateHandEyeTimeOffset(const std::vector<TimedPose>& markers_to_tracker,
                                             const std::vector<TimedPose>& tags_to_camera,
                                             const HandEyeTimeOffsetOptions& options) {
+  const double max_gap_s = TrackerMaxGapS(markers_to_tracker, options);
   // The camera samples with the tracker around them at both ends of the search.
   std::vector<Eigen::Quaterniond> camera;
   std::vector<double> camera_times;
   for (const TimedPose& sample : tags_to_camera) {
     const double t = sample.timestamp_s;
-    if (InterpolateTimedPose(markers_to_tracker, t - options.max_offset_s, options.max_gap_s) &&
-        InterpolateTimedPose(markers_to_tracker, t + options.max_offset_s, options.max_gap_s) &&
-        InterpolateTimedPose(markers_to_tracker, t, options.max_gap_s)) {
+    if (InterpolateTimedPose(markers_to_tracker, t - options.max_offset_s, max_gap_s) &&
+        InterpolateTimedPose(markers_to_tracker, t + options.max_offset_s, max_gap_s) &&
+        InterpolateTimedPose(markers_to_tracker, t, max_gap_s)) {
       camera.emplace_back(sample.transform.linear());
       camera_times.push_back(t);
     }
@@ -446,10 +458,11 @@ HandEyeTimeOffset EstimateHandEyeTimeOffset(const std::vector<TimedPose>& marker
     throw RefusedInput("hand-eye: " + std::to_string(camera.size()) +
                        " camera samples have tracker samples around them, at least " +
                        std::to_string(kMinSamples) + " needed to align the two in time");
-  const AngleAgreement agreement{markers_to_tracker, camera, camera_times, options};
+  const AngleAgreement agreement{markers_to_tracker, camera, camera_times, options, max_gap_s};
 
   // A coarse scan, then finer ones about the best.
   HandEyeTimeOffset result;
+  result.max_gap_s = max_gap_s;
   double best_s = 0, best = agreement.Rms(0.0, &result.comparisons);
   result.rms_deg_at_zero = DegreesFromRadians(best);
   double from_s = -options.max_offset_s, to_s = options.max_offset_s, step_s = 0.005;

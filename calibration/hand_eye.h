@@ -27,6 +27,7 @@
 #include "core/timed_pose.h"
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -91,13 +92,24 @@ HandEyeMotionResult HandEyeFromMotions(const std::vector<HandEyePose>& poses,
 // the camera's sample times agree best with the camera's.
 struct HandEyeTimeOffsetOptions {
   double max_offset_s = 0.25;  // searched in [-max, +max]
-  double max_gap_s = 0.25;     // the tracker is interpolated only between samples this close
-  int max_partners = 40;       // each camera sample is compared with this many that follow it
+  // The tracker is interpolated only between two samples at most this many of its sample periods
+  // apart (TrackerMaxGapS), and never less than min_gap_s: across a longer gap (the body out of
+  // sight, a stalled device) the motion is unknown, so a camera sample there is not paired.
+  double max_gap_periods = 3;
+  double min_gap_s = 0.05;
+  int max_partners = 40;  // each camera sample is compared with this many that follow it
 };
+
+// The longest gap between two tracker samples that is interpolated across: max_gap_periods times
+// the tracker's sample period, measured as the median interval between consecutive `samples`
+// (sorted by time; gaps where the body was out of sight do not move a median), and at least
+// min_gap_s. A 60 Hz tracker: 50 ms; 20 Hz: 150 ms. min_gap_s with fewer than two samples.
+double TrackerMaxGapS(std::span<const TimedPose> samples, const HandEyeTimeOffsetOptions& options);
 
 struct HandEyeTimeOffset {
   // The tracker's pose at t + offset_s pairs with the camera's at t.
   double offset_s = 0;
+  double max_gap_s = 0;        // the gap interpolated across (TrackerMaxGapS of the tracker)
   double rms_deg = 0;          // RMS angle disagreement at offset_s
   double rms_deg_at_zero = 0;  // and without the offset
   int comparisons = 0;         // pairs of camera samples compared at offset_s

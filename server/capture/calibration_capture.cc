@@ -3,7 +3,9 @@
 #include "core/refused_input.h"
 #include "core/sequence_file.h"
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -32,9 +34,14 @@ constexpr std::size_t kExtraSamples = 2000;
 // A landmark capture keeps every sample (the detector needs them all) up to this many (about 10
 // minutes at 60 Hz); beyond, the detector is still fed but the file holds no more.
 constexpr std::size_t kMaxLandmarkSamples = 36000;
-// Hand-eye: the tracker samples kept for the alignment in time (10 minutes at 60 Hz); beyond,
-// the capture stops keeping them (pairs after that are paired at their stamps).
+// Hand-eye: at most this many tracker samples are kept for the alignment in time (10 minutes at
+// 60 Hz, about 16 MB). When the window is full the samples no camera sample can need are dropped;
+// if every one is still needed (every camera sample kept: novelty off), the oldest quarter.
 constexpr std::size_t kMaxTrackerHistory = 36000;
+// Hand-eye: a camera sample reaches the capture at most this long after the tracker samples of
+// its instant (its latency beyond the tracker's), so tracker samples this recent are kept for
+// camera samples still to come.
+constexpr double kCameraLatencyMarginS = 1.0;
 // A surface needs at least as many points as ICP does.
 constexpr int kMinSurfacePoints = 6;
 
@@ -121,8 +128,8 @@ void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
       std::lock_guard lock(mutex_);
       if ((tracker_history_.empty() ||
            tracker_history_.back().timestamp_s < latest.pose.timestamp_s) &&
-          tracker_history_.size() < kMaxTrackerHistory &&
           (taken_ < spec_.wanted_poses || TrackerStillNeeded(latest.pose.timestamp_s))) {
+        if (tracker_history_.size() >= kMaxTrackerHistory) DropUnneededTrackerSamples();
         TimedPose sample = latest.pose;
         sample.covariance.reset();
         tracker_history_.push_back(sample);
@@ -155,10 +162,46 @@ void CalibrationCapture::OnFrame(const PublishedFrame& frame) {
   }
 }
 
+// The offset searched and twice the gap interpolated across (as the recent samples show it): the
+// alignment brackets each camera time plus any offset searched by tracker samples this close.
+double CalibrationCapture::TrackerReachS() const {
+  const calibration::HandEyeTimeOffsetOptions& o = spec_.hand_eye_time_offset_options;
+  constexpr std::size_t kRecent = 64;
+  const std::span<const TimedPose> history(tracker_history_);
+  const std::span<const TimedPose> recent =
+      history.last(std::min<std::size_t>(kRecent, history.size()));
+  return o.max_offset_s + 2 * calibration::TrackerMaxGapS(recent, o);
+}
+
 // After the last pair, the tracker samples up to the latest offset searched after it still count.
 bool CalibrationCapture::TrackerStillNeeded(double time_s) const {
-  const calibration::HandEyeTimeOffsetOptions& o = spec_.hand_eye_time_offset_options;
-  return last_camera_time_s_ && time_s <= *last_camera_time_s_ + o.max_offset_s + o.max_gap_s;
+  return last_camera_time_s_ && time_s <= *last_camera_time_s_ + TrackerReachS();
+}
+
+// Keeps the tracker samples within reach of a kept pair whose both sides are OK (the only ones
+// Finish aligns) and those recent enough for camera samples still to come; drops the rest.
+void CalibrationCapture::DropUnneededTrackerSamples() {
+  const double reach_s = TrackerReachS();
+  double still_to_come_s = tracker_history_.back().timestamp_s - kCameraLatencyMarginS;
+  if (last_camera_time_s_) still_to_come_s = std::min(still_to_come_s, *last_camera_time_s_);
+  std::vector<double> pair_times;  // sorted: pairs are kept in time order
+  for (std::size_t i = 0; i < samples_.size() && i < camera_samples_.size(); ++i) {
+    if (samples_[i].ok() && camera_samples_[i].ok()) {
+      pair_times.push_back(camera_samples_[i].timestamp_s);
+    }
+  }
+  std::size_t next_pair = 0;
+  std::vector<TimedPose> kept;
+  for (const TimedPose& sample : tracker_history_) {
+    const double t = sample.timestamp_s;
+    while (next_pair < pair_times.size() && pair_times[next_pair] + reach_s < t) ++next_pair;
+    const bool near_a_pair = next_pair < pair_times.size() && pair_times[next_pair] - reach_s <= t;
+    if (near_a_pair || t >= still_to_come_s - reach_s) kept.push_back(sample);
+  }
+  if (kept.size() >= kMaxTrackerHistory) {
+    kept.erase(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(kMaxTrackerHistory / 4));
+  }
+  tracker_history_ = std::move(kept);
 }
 
 void CalibrationCapture::AddSample(const TimedPose& tool_to_reference) {
@@ -218,6 +261,7 @@ CaptureProgress CalibrationCapture::Progress() const {
     }
     progress.taken = taken_;
     progress.redundant = redundant_;
+    progress.tracker_samples = tracker_history_.size();
     progress.skipped = static_cast<int>(samples_.size()) - taken_;
     if (landmark_detector_) {
       progress.landmarks = landmark_detector_->landmarks();
@@ -352,7 +396,7 @@ CaptureResult CalibrationCapture::Finish() const {
         for (const TimedPose& camera : camera_ok) {
           const std::optional<Rigid3> tracker = calibration::InterpolateTimedPose(
               tracker_history, camera.timestamp_s + result.hand_eye_time_offset->offset_s,
-              spec_.hand_eye_time_offset_options.max_gap_s);
+              result.hand_eye_time_offset->max_gap_s);
           if (!tracker) continue;
           pairs.push_back({*tracker, camera.transform});
           SequenceFrame frame;
@@ -376,17 +420,27 @@ CaptureResult CalibrationCapture::Finish() const {
       result.second_transform_name = TransformName(spec_.camera_tool, spec_.tool).ToString();
       result.second_transform = result.hand_eye->tags_to_markers;
       // CalibrateHandEye refuses degenerate motion; more than a fifth of the pairs outliers says
-      // the two sides do not describe one rigid body.
+      // the two sides do not describe one rigid body; residuals beyond the absolute limits say
+      // the pairs are too noisy (or too far apart in time) for a calibration to trust.
+      const calibration::HandEyeResult& solved = *result.hand_eye;
       const int usable = static_cast<int>(pairs.size());
-      result.acceptable = result.hand_eye->outlier_count * 5 <= usable;
-      result.quality = result.acceptable ? "good" : "poor";
-      if (!result.acceptable) {
-        std::ostringstream reason;
-        reason << result.hand_eye->outlier_count << " of " << usable
+      std::ostringstream reason;
+      if (solved.outlier_count * 5 > usable) {
+        reason << solved.outlier_count << " of " << usable
                << " pose pairs are outliers (at most a fifth): the tags may not be rigid on the "
                   "markers, or one side is wrong";
-        result.quality_reason = reason.str();
+      } else if (solved.translation_rms_mm > spec_.hand_eye_max_translation_rms_mm) {
+        reason << "the translation residuals are " << solved.translation_rms_mm
+               << " mm RMS (at most " << spec_.hand_eye_max_translation_rms_mm
+               << " mm): the poses are too noisy; move slowly, closer to the camera";
+      } else if (solved.rotation_rms_deg > spec_.hand_eye_max_rotation_rms_deg) {
+        reason << "the rotation residuals are " << solved.rotation_rms_deg << " deg RMS (at most "
+               << spec_.hand_eye_max_rotation_rms_deg
+               << " deg): the poses are too noisy; move slowly, closer to the camera";
       }
+      result.quality_reason = reason.str();
+      result.acceptable = result.quality_reason.empty();
+      result.quality = result.acceptable ? "good" : "poor";
       break;
     }
   }

@@ -30,10 +30,15 @@
 //    are OK and the tracker pose is novel. The capture also keeps every OK tracker sample, and
 //    Finish first aligns the two in time (calibration::EstimateHandEyeTimeOffset: the tracker's
 //    stamps and the camera's need not mark the same instant of a measurement), then pairs each
-//    camera sample with the tracker at its time plus that offset. The result is
-//    <CameraFrame>To<Reference>
-//    (CameraToTracker, the transform to accept) and <CameraTool>To<Tool> (TagsToMarkers, the
-//    second transform), with per-pair residuals.
+//    camera sample with the tracker at its time plus that offset, interpolated only across gaps
+//    of about three tracker periods (calibration::TrackerMaxGapS: a camera sample where the
+//    tracker lost sight longer is not paired). The tracker samples are kept in a bounded window
+//    that slides: those no kept pair and no later camera sample can need (farther from every
+//    kept pair than the offset search and a gap) are dropped, so an hours-long capture still
+//    pairs its last camera samples. The result is <CameraFrame>To<Reference> (CameraToTracker,
+//    the transform to accept) and <CameraTool>To<Tool> (TagsToMarkers, the second transform),
+//    with per-pair residuals; acceptable when few pairs are outliers and the residuals' RMS are
+//    within spec's limits.
 //
 // Only poses that add information are taken when spec.novelty is set
 // (calibration/pose_novelty.h: moved and turned enough since the last pose taken, SlicerIGT's
@@ -100,6 +105,11 @@ struct CaptureSpec {
   // false pairs them at their stamps as they are.
   bool hand_eye_align_time = true;
   calibration::HandEyeTimeOffsetOptions hand_eye_time_offset_options;
+  // Hand-eye: the result is acceptable only when the inliers' residuals stay within these RMS
+  // limits and at most a fifth of the pairs are outliers. The outlier test weighs the residuals
+  // by the pairs' own spread, so a uniformly bad set passes it; these limits do not.
+  double hand_eye_max_translation_rms_mm = 2.0;
+  double hand_eye_max_rotation_rms_deg = 0.5;
 
   // "StylusToReference": the transform captured.
   std::string CapturedName() const { return TransformName(tool, reference).ToString(); }
@@ -113,6 +123,7 @@ struct CaptureProgress {
   double rotation_spread_deg = 0;  // of the poses taken so far (RotationSpreadDeg)
   double position_rms_mm = 0;      // RMS distance of the taken origins from their mean
   std::vector<calibration::Landmark> landmarks;  // landmarks: those found so far, in order
+  std::size_t tracker_samples = 0;  // hand-eye: the tracker samples kept for the alignment
   bool complete() const { return taken >= spec.wanted_poses; }
 };
 
@@ -172,7 +183,12 @@ class CalibrationCapture {
   CaptureResult Finish() const;
 
  private:
-  bool TrackerStillNeeded(double time_s) const;  // caller holds mutex_
+  // Hand-eye, the caller holds mutex_: how far from a camera sample's time the alignment reads
+  // tracker samples (the offset search and a gap on each side), whether a tracker sample at
+  // time_s may still be needed once the capture is complete, and the window's slide.
+  double TrackerReachS() const;
+  bool TrackerStillNeeded(double time_s) const;
+  void DropUnneededTrackerSamples();
 
   CaptureSpec spec_;
   std::string captured_name_;
@@ -182,7 +198,7 @@ class CalibrationCapture {
   std::vector<TimedPose> camera_samples_;  // hand-eye: the camera's side of each kept pair
   std::string camera_name_;                // hand-eye: "ReferenceTagsToCamA"
   std::optional<double> last_camera_time_s_;
-  std::vector<TimedPose> tracker_history_;  // hand-eye: every OK tracker sample, by time
+  std::vector<TimedPose> tracker_history_;  // hand-eye: the OK tracker samples kept, by time
   int taken_ = 0;
   int redundant_ = 0;
   std::optional<calibration::PoseNoveltyFilter> novelty_;

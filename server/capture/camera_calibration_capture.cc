@@ -178,10 +178,25 @@ void CameraCalibrationCapture::Look(const CameraImage& image) {
   }
   const std::optional<Eigen::Vector3d> normal = BoardNormal(guess, view.board_points, view.pixels);
 
-  std::lock_guard lock(mutex_);
+  std::filesystem::path png;  // the view's file, written once the lock is released
+  {
+    std::lock_guard lock(mutex_);
+    if (!TakeView(image, normal, centre, view)) return;
+    if (!spec_.images_folder.empty()) png = spec_.images_folder / views_.back().name;
+  }
+  // Outside the lock: a PNG of a camera frame takes a few milliseconds, which OnImage (the camera
+  // thread) and Progress must not wait for. `image` is this worker's own copy of the frame, and
+  // WaitIdle and Finish wait for this step to end, so the file is whole when they return.
+  if (!png.empty()) WriteView(image, png);
+}
+
+bool CameraCalibrationCapture::TakeView(const CameraImage& image,
+                                        const std::optional<Eigen::Vector3d>& normal,
+                                        const Eigen::Vector2d& centre,
+                                        calibration::CameraCalibrationView& view) {
   progress_.board_seen = true;
   progress_.last_reason.clear();
-  if (progress_.complete()) return;
+  if (progress_.complete()) return false;
   const double min_shift_px = spec_.min_shift_fraction * image.width;
   bool novel = normal.has_value();
   for (const TakenView& taken : taken_) {
@@ -192,7 +207,7 @@ void CameraCalibrationCapture::Look(const CameraImage& image) {
   }
   if (!novel) {
     ++progress_.redundant;
-    return;
+    return false;
   }
   for (const TakenView& taken : taken_) {
     progress_.tilt_spread_deg =
@@ -206,23 +221,22 @@ void CameraCalibrationCapture::Look(const CameraImage& image) {
   taken_.push_back({*normal, centre});
   ++progress_.taken;
   view.name = ViewName(progress_.taken);
-  if (!spec_.images_folder.empty()) {
-    // Written under the lock: a PNG of a camera frame takes a few milliseconds, and only views
-    // taken (at most wanted_views) are written.
-    try {
-      std::filesystem::create_directories(spec_.images_folder);
-      const cv::Mat frame(image.height, image.width, CV_8UC1,
-                          const_cast<std::uint8_t*>(image.pixels.data()));
-      if (!cv::imwrite((spec_.images_folder / view.name).string(), frame)) {
-        OSTNAV_LOG_WARNING("camera capture " << spec_.camera << ": cannot write "
-                                             << (spec_.images_folder / view.name).string());
-      }
-    } catch (const std::exception& e) {
-      OSTNAV_LOG_WARNING("camera capture " << spec_.camera
-                                           << ": cannot write a view: " << e.what());
-    }
-  }
   views_.push_back(std::move(view));
+  return true;
+}
+
+void CameraCalibrationCapture::WriteView(const CameraImage& image,
+                                         const std::filesystem::path& png) const {
+  try {
+    std::filesystem::create_directories(png.parent_path());
+    const cv::Mat frame(image.height, image.width, CV_8UC1,
+                        const_cast<std::uint8_t*>(image.pixels.data()));
+    if (!cv::imwrite(png.string(), frame)) {
+      OSTNAV_LOG_WARNING("camera capture " << spec_.camera << ": cannot write " << png.string());
+    }
+  } catch (const std::exception& e) {
+    OSTNAV_LOG_WARNING("camera capture " << spec_.camera << ": cannot write a view: " << e.what());
+  }
 }
 
 CameraCaptureProgress CameraCalibrationCapture::Progress() const {

@@ -27,7 +27,8 @@
 //
 // Every view taken is written as a PNG into spec.images_folder (view_01.png, ...), so
 // `ostnav-calibrate camera --images FOLDER --board BOARD` computes the same result offline; it is
-// kept when the calibration is refused (for diagnosis).
+// kept when the calibration is refused (for diagnosis). The worker writes it without holding the
+// lock the camera thread takes, so OnImage never waits for a PNG.
 
 #include "calibration/calibration_board.h"
 #include "calibration/camera_calibration.h"
@@ -125,6 +126,12 @@ class CameraCalibrationCapture {
   };
   void Work();
   void Look(const CameraImage& image);  // the worker's step on one frame
+  // With the board found in `image`: takes the view if it is new (the caller holds mutex_;
+  // `view` is moved into views_ when taken). True if taken.
+  bool TakeView(const CameraImage& image, const std::optional<Eigen::Vector3d>& normal,
+                const Eigen::Vector2d& centre, calibration::CameraCalibrationView& view);
+  // The view's PNG, written without the lock (a failure is logged: the view is still taken).
+  void WriteView(const CameraImage& image, const std::filesystem::path& png) const;
   void StopObserving();
 
   CameraCaptureSpec spec_;

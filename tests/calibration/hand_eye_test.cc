@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <iostream>
+#include <optional>
 #include <random>
+#include <vector>
 
 namespace ostnav::calibration {
 namespace {
@@ -225,6 +227,41 @@ TEST(HandEye, RefusesDegenerateMotion) {
   few.poses = 4;
   EXPECT_THROW(CalibrateHandEye(Simulate(few)), RefusedInput);
   EXPECT_THROW(HandEyeFromMotions(Simulate(one_axis)), RefusedInput);
+}
+
+// The gap interpolated across is three of the tracker's periods (the median interval, which the
+// times the body was out of sight do not move), never under 50 ms; and interpolation refuses a
+// time between two samples farther apart than that.
+TEST(HandEyeTimeAlignment, TheGapBridgedIsThreeTrackerPeriodsWithAFloor) {
+  auto samples_at = [](double rate_hz, int count, int skip_from, int skip_count) {
+    std::vector<TimedPose> samples;
+    for (int i = 0; i < count; ++i) {
+      if (i >= skip_from && i < skip_from + skip_count) continue;  // out of sight
+      TimedPose sample;
+      sample.transform =
+          FromRotationVector(Eigen::Vector3d(0, 0, 0.01 * i), Eigen::Vector3d(1.0 * i, 0, 0));
+      sample.status = PoseStatus::kOk;
+      sample.timestamp_s = 100.0 + i / rate_hz;
+      samples.push_back(sample);
+    }
+    return samples;
+  };
+  const HandEyeTimeOffsetOptions options;
+  EXPECT_NEAR(TrackerMaxGapS(samples_at(20, 100, 0, 0), options), 0.15, 1e-9);
+  EXPECT_NEAR(TrackerMaxGapS(samples_at(60, 100, 40, 30), options), 0.05, 1e-9);
+  EXPECT_NEAR(TrackerMaxGapS(samples_at(400, 100, 0, 0), options), 0.05, 1e-12);  // the floor
+  EXPECT_NEAR(TrackerMaxGapS({}, options), 0.05, 1e-12);
+
+  // 20 Hz with samples 40..43 missing: 0.25 s between samples 39 and 44, beyond 0.15 s.
+  const std::vector<TimedPose> gappy = samples_at(20, 100, 40, 4);
+  const double gap_s = TrackerMaxGapS(gappy, options);
+  EXPECT_FALSE(InterpolateTimedPose(gappy, 100.0 + 41.5 / 20, gap_s));
+  // One missing (0.1 s between samples) is bridged: halfway, the pose halfway.
+  const std::vector<TimedPose> short_gap = samples_at(20, 100, 40, 1);
+  const std::optional<Rigid3> halfway = InterpolateTimedPose(short_gap, 100.0 + 40.0 / 20, gap_s);
+  ASSERT_TRUE(halfway);
+  EXPECT_NEAR(halfway->translation().x(), 40.0, 1e-9);
+  EXPECT_NEAR(Eigen::AngleAxisd(halfway->linear()).angle(), 0.40, 1e-9);
 }
 
 }  // namespace

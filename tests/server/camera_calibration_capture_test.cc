@@ -8,9 +8,19 @@
 #include "sim/camera/board_renderer.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <future>
+#include <string>
+#include <vector>
 
 namespace ostnav::server {
 namespace {
@@ -185,6 +195,76 @@ TEST_F(CameraCaptureTest, SolvesTheRenderedCamera) {
     const std::string name = i < 10 ? "view_0" + std::to_string(i) : "view_" + std::to_string(i);
     EXPECT_TRUE(std::filesystem::exists(folder / (name + ".png"))) << name;
   }
+  std::filesystem::remove_all(folder);
+}
+
+// Reads a FIFO until its writer has written and closed it (bounded by timeout_s): opened without
+// blocking, so a writer that never comes cannot hang the test.
+std::string DrainFifo(const std::filesystem::path& fifo, double timeout_s) {
+  const int fd = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+  if (fd < 0) return {};
+  std::string bytes;
+  char buffer[65536];
+  for (int waited_ms = 0; waited_ms < timeout_s * 1000;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n > 0) {
+      bytes.append(buffer, static_cast<std::size_t>(n));
+    } else if (n == 0 && !bytes.empty()) {
+      break;  // the writer closed it
+    } else {
+      ::usleep(5000);  // no writer yet (0), or nothing written yet (EAGAIN)
+      waited_ms += 5;
+    }
+  }
+  ::close(fd);
+  return bytes;
+}
+
+cv::Mat PixelsOf(const CameraImage& image) {
+  return cv::Mat(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()))
+      .clone();
+}
+
+// The PNG of a taken view is written without the lock the camera thread takes: while the worker
+// is stuck writing view_01.png (a FIFO nobody reads yet), the camera thread still hands over
+// frames and progress still answers. Then both views' files are whole, named as before, and hold
+// the frames' pixels.
+TEST_F(CameraCaptureTest, AViewBeingWrittenDoesNotHoldUpTheCameraThread) {
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() /
+                                       ("ostnav_camera_capture_png_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  ASSERT_EQ(::mkfifo((folder / "view_01.png").c_str(), 0600), 0);
+  CameraCaptureSpec spec = Spec(12);
+  spec.images_folder = folder;
+  const CameraImage first = Render(BoardToCamera(0, 0, 600, 0, 0));
+  const CameraImage second = Render(BoardToCamera(0, 0, 600, 20, 0));  // turned: a new view
+  {
+    CameraCalibrationCapture capture(spec, nullptr);
+    capture.OnImage(first);
+    // As the camera thread: once the first view is taken (its PNG now being written), hand over
+    // the next frame. Bounded: 10 s for the board search of one frame.
+    auto camera_thread = std::async(std::launch::async, [&] {
+      for (int i = 0; i < 1000 && capture.Progress().taken < 1; ++i) ::usleep(10000);
+      capture.OnImage(second);
+      return capture.Progress().taken;
+    });
+    const bool returned =
+        camera_thread.wait_for(std::chrono::seconds(10)) == std::future_status::ready;
+    const std::string first_png = DrainFifo(folder / "view_01.png", 10.0);  // lets the write end
+    EXPECT_TRUE(returned) << "the camera thread waited while a view's PNG was written";
+    EXPECT_EQ(camera_thread.get(), 1);
+    ASSERT_TRUE(capture.WaitIdle(10.0));
+    EXPECT_EQ(capture.Progress().taken, 2);
+
+    const cv::Mat decoded = cv::imdecode(
+        std::vector<std::uint8_t>(first_png.begin(), first_png.end()), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(decoded.empty()) << first_png.size() << " bytes are not a whole PNG";
+    EXPECT_EQ(cv::norm(decoded, PixelsOf(first), cv::NORM_INF), 0.0);
+  }
+  const cv::Mat second_png = cv::imread((folder / "view_02.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(second_png.empty());
+  EXPECT_EQ(cv::norm(second_png, PixelsOf(second), cv::NORM_INF), 0.0);
   std::filesystem::remove_all(folder);
 }
 

@@ -22,9 +22,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -95,21 +98,25 @@ class HandEyeCaptureTest : public ::testing::Test {
     for (int i = 0; i < steps; ++i) {
       time_s_ += 1.0 / 60;
       const double t = time_s_ - start_s_;
-      repository_.UpdateLive("ReferenceToTracker",
-                             TimedPose{noisy(1e-4, 0.1) * body->ToolToTracker(t - tracker_late_s),
-                                       PoseStatus::kOk,
-                                       time_s_,
-                                       {}});
-      Publish(time_s_);
+      if (!tracker_silent_ || !tracker_silent_(t)) {
+        repository_.UpdateLive("ReferenceToTracker",
+                               TimedPose{noisy(1e-4, 0.1) * body->ToolToTracker(t - tracker_late_s),
+                                         PoseStatus::kOk,
+                                         time_s_,
+                                         {}});
+        tracker_times_.push_back(time_s_);
+        Publish(time_s_);
+      }
       if (i % 4 == 0) {
         const double tc = time_s_ + 0.007;
         const Rigid3 tags_to_camera =
             kCamToTracker.inverse() * body->ToolToTracker(tc - start_s_) * kTagsToMarkers;
-        repository_.UpdateLive("ReferenceTagsToCamA",
-                               TimedPose{noisy(1.7e-3, 0.3) * tags_to_camera,
-                                         camera_hidden ? PoseStatus::kMissing : PoseStatus::kOk,
-                                         tc,
-                                         {}});
+        repository_.UpdateLive(
+            "ReferenceTagsToCamA",
+            TimedPose{noisy(camera_noise_rad_, camera_noise_mm_) * tags_to_camera,
+                      camera_hidden ? PoseStatus::kMissing : PoseStatus::kOk,
+                      tc,
+                      {}});
         Publish(tc);
       }
     }
@@ -129,6 +136,29 @@ class HandEyeCaptureTest : public ::testing::Test {
            std::to_string(poses) + "\"/>";
   }
 
+  // A hand-eye capture of 30 pairs, as StartCapture makes it, fed from the bus while alive.
+  CaptureSpec Spec(const fs::path& sequence_file) const {
+    CaptureSpec spec;
+    spec.kind = CaptureKind::kHandEye;
+    spec.tool = "Reference";
+    spec.reference = "Tracker";
+    spec.camera_tool = "ReferenceTags";
+    spec.camera_frame = "CamA";
+    spec.wanted_poses = 30;
+    spec.novelty = calibration::PoseNoveltyOptions{5.0, 5.0};
+    spec.sequence_file = sequence_file;
+    return spec;
+  }
+
+  // The gap between the tracker samples Drive published around time_s (infinite outside them).
+  double TrackerGapAround(double time_s) const {
+    const auto after = std::lower_bound(tracker_times_.begin(), tracker_times_.end(), time_s);
+    if (after == tracker_times_.end() || after == tracker_times_.begin()) {
+      return std::numeric_limits<double>::infinity();
+    }
+    return *after == time_s ? 0.0 : *after - *(after - 1);
+  }
+
   fs::path dir_;
   TransformRepository repository_;
   FrameBus bus_;
@@ -137,6 +167,12 @@ class HandEyeCaptureTest : public ::testing::Test {
   double start_s_ = NowSeconds();
   double time_s_ = 0;
   std::uint64_t sequence_ = 0;
+  // The camera's noise per axis (radians, millimetres) and, when set, the times (since start)
+  // at which the tracker publishes nothing.
+  double camera_noise_rad_ = 1.7e-3;
+  double camera_noise_mm_ = 0.3;
+  std::function<bool(double)> tracker_silent_;
+  std::vector<double> tracker_times_;  // of every tracker sample published, in order
 };
 
 TEST_F(HandEyeCaptureTest, PairsSolveNearTheTruthAndAcceptSavesBothAsNewVersions) {
@@ -244,14 +280,7 @@ TEST_F(HandEyeCaptureTest, ATrackerThatStampsLateIsAlignedInTimeBeforePairing) {
   EXPECT_LT(AngleDeg(offline.camera_to_tracker, cam_to_tracker), 0.001);
 
   // The same capture paired at the stamps as they are: far worse.
-  CaptureSpec spec;
-  spec.kind = CaptureKind::kHandEye;
-  spec.tool = "Reference";
-  spec.reference = "Tracker";
-  spec.camera_tool = "ReferenceTags";
-  spec.camera_frame = "CamA";
-  spec.wanted_poses = 30;
-  spec.novelty = calibration::PoseNoveltyOptions{5.0, 5.0};
+  CaptureSpec spec = Spec({});
   spec.hand_eye_align_time = false;
   CalibrationCapture unaligned(spec, &repository_);
   {
@@ -282,6 +311,109 @@ TEST_F(HandEyeCaptureTest, PairsNeedBothSidesOkAndNothingIsWrittenWithoutAccept)
   ASSERT_TRUE(Command(R"(<Command Name="StopCapture"/>)").result == false);  // too few pairs
   EXPECT_FALSE(Command(R"(<Command Name="AcceptCalibration"/>)").result);
   EXPECT_FALSE(fs::exists(dir_ / "calibrations"));
+}
+
+// Every pair equally bad (the camera's noise 10x, 3 mm and 1 degree per axis): the weights come
+// from the pairs' own spread, so few are outliers, but the residuals' RMS are beyond the absolute
+// limits (2 mm, 0.5 degree): not acceptable, and the reason says so.
+TEST_F(HandEyeCaptureTest, UniformlyNoisyPairsAreNotAcceptable) {
+  camera_noise_rad_ = 1.7e-2;
+  camera_noise_mm_ = 3.0;
+  ASSERT_TRUE(Command(StartXml(30)).result);
+  Drive(40.0, 13);
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  EXPECT_EQ(stop.Field("Taken"), "30");
+  EXPECT_GE(5 * std::stoi(stop.Field("Inliers")), 4 * std::stoi(stop.Field("Usable")))
+      << "the outlier share alone would have passed";
+  EXPECT_GT(std::stod(stop.Field("TranslationRmsMm")), 2.0);
+  EXPECT_EQ(stop.Field("Acceptable"), "false");
+  EXPECT_EQ(stop.Field("Quality"), "poor");
+  EXPECT_NE(stop.Field("QualityReason").find("translation residuals"), std::string::npos)
+      << stop.Field("QualityReason");
+  std::cout << "[ measured ] camera noise 3 mm / 1 deg: residuals "
+            << stop.Field("TranslationRmsMm") << " mm, " << stop.Field("RotationRmsDeg")
+            << " deg RMS, " << stop.Field("Inliers") << " of " << stop.Field("Usable")
+            << " inliers\n";
+}
+
+// The tracker publishes nothing for 0.1 s of every 0.5 s (7 periods of 60 Hz between samples):
+// interpolation bridges at most 3 periods (50 ms), so the pairs taken with the camera inside such
+// a gap are not among the pairs as solved, and every pair solved had tracker samples 50 ms apart
+// or closer around it. The rest still solve near the truth.
+TEST_F(HandEyeCaptureTest, ACameraSampleInATrackerGapLongerThanThreePeriodsIsNotPaired) {
+  tracker_silent_ = [](double t) { return std::fmod(t, 0.5) >= 0.2 && std::fmod(t, 0.5) < 0.3; };
+  const fs::path file = dir_ / "gaps.igs.mha";
+  CalibrationCapture capture(Spec(file), &repository_);
+  {
+    FrameBus::Subscription subscription =
+        bus_.Subscribe([&](const PublishedFrame& frame) { capture.OnFrame(frame); });
+    Drive(40.0, 17);
+  }
+  const CaptureResult result = capture.Finish();
+  ASSERT_TRUE(result.hand_eye_time_offset);
+  EXPECT_NEAR(result.hand_eye_time_offset->max_gap_s, 3.0 / 60, 1e-3);
+  const double offset_s = result.hand_eye_time_offset->offset_s;
+
+  int ok_pairs = 0, in_gaps = 0;
+  for (const SequenceFrame& frame : ReadSequenceFile(file).frames) {
+    if (frame.transforms[0].status != PoseStatus::kOk ||
+        frame.transforms[1].status != PoseStatus::kOk) {
+      continue;
+    }
+    ++ok_pairs;
+    in_gaps += TrackerGapAround(frame.timestamp_s + offset_s) > 0.051;
+  }
+  EXPECT_EQ(ok_pairs, 30);
+  EXPECT_GT(in_gaps, 0) << "no pair was taken in a gap: the test shows nothing";
+  const Sequence aligned = ReadSequenceFile(result.aligned_sequence_file);
+  EXPECT_EQ(static_cast<int>(aligned.frames.size()), ok_pairs - in_gaps);
+  for (const SequenceFrame& frame : aligned.frames) {
+    EXPECT_LE(TrackerGapAround(frame.timestamp_s + offset_s), 0.051) << frame.timestamp_s;
+  }
+  EXPECT_LT((result.transform.translation() - kCamToTracker.translation()).norm(), 2.0);
+  EXPECT_LT(AngleDeg(result.transform, kCamToTracker), 0.3);
+  std::cout << "[ measured ] " << in_gaps << " of " << ok_pairs
+            << " pairs taken in tracker gaps of 117 ms, not paired\n";
+}
+
+// A capture left running: 1 s with the camera seeing the tags, 11 minutes without (40,000
+// tracker samples, beyond the 36,000 kept at most), then again until 60 pairs are taken. The
+// tracker samples far from every pair are dropped as the window slides, so the last pairs are
+// aligned and solved like the first, and the window never holds more than 36,000.
+TEST_F(HandEyeCaptureTest, ALongCaptureKeepsABoundedTrackerWindowAndPairsItsLastSamples) {
+  const fs::path file = dir_ / "long.igs.mha";
+  CaptureSpec spec = Spec(file);
+  spec.wanted_poses = 60;
+  CalibrationCapture capture(spec, &repository_);
+  std::size_t most_kept = 0;
+  {
+    FrameBus::Subscription subscription = bus_.Subscribe([&](const PublishedFrame& frame) {
+      capture.OnFrame(frame);
+      if (frame.sequence % 1000 == 0) {
+        most_kept = std::max(most_kept, capture.Progress().tracker_samples);
+      }
+    });
+    Drive(1.0, 19);
+    const int early = capture.Progress().taken;
+    EXPECT_GT(early, 0);
+    EXPECT_LT(early, 60);
+    Drive(670.0, 19, /*camera_hidden=*/true);
+    for (int chunk = 0; chunk < 20 && !capture.Progress().complete(); ++chunk) Drive(5.0, 19);
+  }
+  ASSERT_TRUE(capture.Progress().complete());
+  EXPECT_GT(tracker_times_.size(), 40000u);
+  EXPECT_LE(most_kept, 36000u);
+  EXPECT_LT(capture.Progress().tracker_samples, tracker_times_.size() / 2);
+  const CaptureResult result = capture.Finish();
+  const Sequence aligned = ReadSequenceFile(result.aligned_sequence_file);
+  EXPECT_EQ(aligned.frames.size(), 60u) << "every pair, the last ones too, aligned";
+  EXPECT_GT(aligned.frames.back().timestamp_s - aligned.frames.front().timestamp_s, 660.0);
+  EXPECT_EQ(result.acceptable, true) << result.quality_reason;
+  EXPECT_LT((result.transform.translation() - kCamToTracker.translation()).norm(), 2.0);
+  EXPECT_LT(AngleDeg(result.transform, kCamToTracker), 0.3);
+  std::cout << "[ measured ] " << tracker_times_.size() << " tracker samples fed, at most "
+            << most_kept << " kept, " << capture.Progress().tracker_samples << " at the end\n";
 }
 
 TEST_F(HandEyeCaptureTest, BadHandEyeRequestsAreRefused) {
