@@ -10,7 +10,10 @@
 # follows configs/sim/demo-session.json (pivot in a divot, spin about its shaft, touch the
 # phantom's fiducial screws twice, sweep the skin, go down the plan's trajectory to its target),
 # and the live wizards calibrate and register on it in turn, each accepted result saved through
-# the server and in force for the next. The script takes about 41 s of simulated time; DEMO_SECONDS
+# the server and in force for the next. Each wizard starts its capture when the streamed poses say
+# its phase has begun (their measurement times on the scenario's clock, whose time 0 the
+# simulator logs as it starts serving), so a slow machine delays a wizard but never moves it into
+# another phase. The script takes about 45 s of simulated time; DEMO_SECONDS
 # (default 10) bounds the live parts after it (navigation with the HMD client and the status line,
 # and the hybrid room of step 4).
 #
@@ -106,12 +109,13 @@ wait_for_port() {
 now_ms() { date +%s%3N; }
 
 # The scripted session's clock: the simulator's scenario time 0 is when it starts serving, which
-# the server logs ("YYYY-mm-dd HH:MM:SS.mmm [info] simulator started ..."). Waits (at most 10 s)
-# for that line in $1 and prints it in ms since the epoch.
+# it logs itself at that instant ("YYYY-mm-dd HH:MM:SS.mmm [info] ostnav-sim ndi: ... serving on",
+# into the server's log, before the server logs that the simulator started). Waits (at most 10 s)
+# for that line in $1 and prints its time in ms since the epoch.
 scenario_start_ms() {
   local _ line
   for _ in $(seq 100); do
-    line=$(grep -m1 'simulator started' "$1" 2>/dev/null || true)
+    line=$(grep -m1 'ostnav-sim ndi: .* serving on' "$1" 2>/dev/null || true)
     if [ -n "$line" ]; then
       date -d "$(cut -c1-23 <<< "$line")" +%s%3N
       return 0
@@ -120,7 +124,8 @@ scenario_start_ms() {
   done
   return 1
 }
-# Sleeps until the scripted stylus reaches scenario time $1 (ms); says so when already past it.
+# Sleeps until the scripted stylus reaches scenario time $1 (ms) by this machine's clock (the
+# simulator's clock runs from t0_ms); says so when already past it.
 until_scenario_ms() {
   local wait_ms=$((t0_ms + $1 - $(now_ms)))
   if [ "$wait_ms" -gt 0 ]; then
@@ -162,34 +167,49 @@ if have ostnav-server && have ostnav-sim && have ostnav-calibrate; then
   fiducials="$root/configs/sim/demo-phantom-fiducials.csv"
   # The scripted stylus's phases (configs/sim/demo-session.json, scenario time): the pivot from
   # 0 s, still in the divot from 8.9 s, the spin 9.9-13.9 s, the first round of fiducials from
-  # 14.9 s, the second from 24.0 s, the skin sweep from 32.6 s, at the target from 40.24 s. Each
-  # wizard starts a little before its phase, while the stylus does nothing its capture would take.
-  session_s=42
+  # 14.9 s, the second from 26.8 s, the skin sweep from 37.0 s, down the trajectory from 43.14 s
+  # and at the target from 44.64 s. Each wizard's capture starts a little before its phase
+  # (--start-at-scenario-s), while the stylus does nothing the capture would take; the pause
+  # between the rounds of fiducials (2 s) leaves a loaded machine time to finish the points
+  # wizard and start the surface one.
+  session_s=46
   start "$bin/ostnav-server" --config "$session/demo-live.json" \
     --duration $((session_s + seconds + 20)) > "$out/server.out" 2> "$out/server.log"
   server_pid=$!
   wait_for_port 18944 || echo "(the server is not listening yet; its log: $out/server.log)"
-  t0_ms=$(scenario_start_ms "$out/server.log") || t0_ms=$(now_ms)
+  scenario=()
+  if t0_ms=$(scenario_start_ms "$out/server.log"); then
+    scenario=(--scenario-zero-unix-s "$((t0_ms / 1000)).$(printf '%03d' $((t0_ms % 1000)))")
+  else
+    echo "(the simulator's start is not in $out/server.log: the wizards start at once)"
+    t0_ms=$(now_ms)
+  fi
+  # live KIND START_S OPTIONS...: the wizard, its capture from scenario time START_S on.
   live() {
-    local rc=0
-    run "$bin/ostnav-calibrate" live "$@" --server 127.0.0.1:18944 \
+    local rc=0 kind=$1 start_s=$2
+    shift 2
+    local when=()
+    [ ${#scenario[@]} -eq 0 ] || when=("${scenario[@]}" --start-at-scenario-s "$start_s")
+    run "$bin/ostnav-calibrate" live "$kind" "$@" "${when[@]}" --server 127.0.0.1:18944 \
       --secret-file "$session/secret.txt" --yes < /dev/null || rc=$?
     if [ "$rc" -ne 0 ]; then
-      echo "(ostnav-calibrate live $1 exited with code $rc: nothing saved, the previous one stays)"
+      echo "(ostnav-calibrate live $kind exited with code $rc: nothing saved, the previous one stays)"
     fi
   }
   step "3a. Pivot calibration: the stylus tip pivots in a divot (nominal tip: 12.0, -3.0, -160.0 mm)"
-  live pivot --poses 100 --accept-rms-mm 1.0 --timeout-s 20
+  live pivot 0 --poses 100 --accept-rms-mm 1.0 --timeout-s 20
   step "3b. Axis calibration: the stylus spins about its shaft, the calibrated tip in the divot"
-  until_scenario_ms 9300
-  live axis --poses 30 --accept-wobble-deg 1.0 --timeout-s 10
+  live axis 9.3 --poses 30 --accept-wobble-deg 1.0 --timeout-s 10
+  # The fiducials are taken by the filtered landmark rule: at the Vicra's 0.25 mm marker noise
+  # the tip jitters about 0.7 mm per axis and PLUS's rule (every tip within 1.5 mm for 1 s)
+  # seldom holds (calibration/landmark_detector.h).
   step "3c. Paired-point registration: the tip held in each fiducial screw of the phantom while the shaft rocks"
-  until_scenario_ms 14400
-  live points --fixed "$fiducials" --accept-rms-mm 1.5 --timeout-s 15
+  live points 14.4 --fixed "$fiducials" --landmark-rule filtered --accept-rms-mm 1.5 \
+    --timeout-s 15
   step "3d. Surface registration: the fiducials again, then the tip swept over the skin (ICP onto models/phantom_skin.stl)"
-  until_scenario_ms 23500
-  live surface --fixed "$fiducials" --surface "$root/models/phantom_skin.stl" \
-    --surface-points 70 --spacing-mm 3 --accept-rms-mm 1.0 --timeout-s 20
+  live surface 26.0 --fixed "$fiducials" --landmark-rule filtered \
+    --surface "$root/models/phantom_skin.stl" --surface-points 70 --spacing-mm 3 \
+    --accept-rms-mm 1.5 --timeout-s 20
   echo "the calibrations in force: $session/calibrations/ (earlier versions kept as .1, .2, ...)"
 
   step "3e. Navigation: the stylus down the planned trajectory to its target; the HMD client draws it with the accepted registration, and the live status for ${seconds} s"
@@ -207,7 +227,10 @@ if have ostnav-server && have ostnav-sim && have ostnav-calibrate; then
     echo "(no registration was accepted: the HMD client shows the scene's stored one)"
     scene="$root/configs/demo-scene.json"
   fi
-  until_scenario_ms 40240
+  # The HMD client and the status line from the start of the last 1.5 s down the trajectory:
+  # the HMD draws at most 60 frames a second, so its last frame (the snapshots) comes at least
+  # DEMO_SECONDS (>= 2) later, with the stylus at the target.
+  until_scenario_ms 43140
   hmd_pid=
   if have ostnav-hmd; then
     # Offscreen (under its own Xvfb when there is no display); snapshots of the last frame.

@@ -473,6 +473,17 @@ CommandHandler::Reply CommandHandler::StartCapture(const Request& request) {
     }
     spec.tip_in_tool_mm = tip.pose.transform.translation();
   }
+  if (const auto rule_text = request.Get("LandmarkRule")) {
+    const std::optional<calibration::LandmarkRule> rule =
+        calibration::LandmarkRuleFromString(*rule_text);
+    if (spec.kind != CaptureKind::kLandmarks || !rule) {
+      return Reply::Refused(Cat("LandmarkRule (a landmarks capture only) must be \"plus\" or ",
+                                "\"filtered\", not '", *rule_text, "'"));
+    }
+    if (*rule == calibration::LandmarkRule::kFiltered) {
+      spec.landmark_options = calibration::FilteredLandmarkOptions();
+    }
+  }
   double spacing_mm = 2.0;
   if (const auto spacing = request.Get("SpacingMm")) {
     char* end = nullptr;

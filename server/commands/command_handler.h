@@ -15,7 +15,7 @@
 //   StartRecording [Transforms="A B"] [Prefix] a new sequence file (the default set otherwise)
 //   StopRecording                             File, Files, Frames, Dropped
 //   StartCapture Kind=pivot|axis|points|landmarks|surface|hand-eye Tool [Reference] [Poses]
-//                [Novelty=on|off] [SpacingMm] [CameraTool Camera]
+//                [Novelty=on|off] [SpacingMm] [CameraTool Camera] [LandmarkRule=plus|filtered]
 //                                             Reference defaults to Reference when the frame graph
 //                                             has it, else Tracker; Poses to 300/200/50/4/300
 //                                             (landmarks: how many; surface: how many points).
@@ -25,7 +25,9 @@
 //                                             SpacingMm (default 2) travelled; Novelty=off takes
 //                                             every OK pose. landmarks: Tool is the marker frame
 //                                             ("Stylus", its tip must be calibrated), a landmark
-//                                             is the tip held still 1 s while the shaft pivots;
+//                                             is the tip held still 1 s while the shaft pivots
+//                                             (LandmarkRule: PLUS's rule by default, "filtered"
+//                                             for calibration/landmark_detector.h's filtered one);
 //                                             surface: Tool is the tip frame ("StylusTip");
 //                                             hand-eye (Poses 30): Tool the body's marker frame
 //                                             ("Reference") in Reference ("Tracker"), CameraTool

@@ -322,5 +322,58 @@ TEST_F(CameraWizard, BoardNeverSeenSaysSo) {
   EXPECT_FALSE(fs::exists(IntrinsicsFile().string() + ".1"));
 }
 
+// Refusals: each is refused input (exit 2) with a message naming the problem, and nothing is
+// saved. A camera the server does not have is refused by the server, which names the cameras it
+// has; a board the calibration cannot parse and a view count outside 10..200 are refused by the
+// wizard before it connects (no server, nothing rendered).
+TEST_F(CameraWizard, UnknownCameraIsRefusedNamingTheServersCameras) {
+  StartServer(/*board_facing=*/true);
+  const Outcome o =
+      test::RunProgram("ostnav-calibrate live camera --server 127.0.0.1:" + std::to_string(port_) +
+                           " --secret-file " + Path("secret.txt").string() +
+                           " --camera CamZ --board " + kBoard + " --timeout-s 5 --yes",
+                       Path("wizard"), 30);
+  EXPECT_EQ(o.exit_code, 2) << o.out << o.err;
+  EXPECT_NE(o.err.find("no camera device named 'CamZ' (cameras of this server: CamA)"),
+            std::string::npos)
+      << o.err;
+  EXPECT_EQ(ReadFile(IntrinsicsFile()), kOldIntrinsics);
+  EXPECT_FALSE(fs::exists(IntrinsicsFile().string() + ".1"));
+}
+
+// The wizard with `arguments` and no server to reach (port 1): only a refusal before
+// connecting can exit 2.
+Outcome CameraWizardWithoutServer(const fs::path& dir, const std::string& arguments) {
+  return test::RunProgram("ostnav-calibrate live camera --server 127.0.0.1:1 --secret-file " +
+                              (dir / "secret.txt").string() + " --camera CamA " + arguments,
+                          dir / "wizard", 30);
+}
+
+TEST_F(CameraWizard, BadBoardIsRefusedNamingIt) {
+  const Outcome o = CameraWizardWithoutServer(dir_, "--board chessboard:9x6 --yes");
+  EXPECT_EQ(o.exit_code, 2) << o.out << o.err;
+  EXPECT_NE(o.err.find("--board chessboard:9x6: expected"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("chessboard:COLSxROWS:SQUARE_MM"), std::string::npos) << o.err;
+  const Outcome unknown = CameraWizardWithoutServer(dir_, "--board circles:4x11:20 --yes");
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.out << unknown.err;
+  EXPECT_NE(unknown.err.find("--board circles:4x11:20: unknown board kind 'circles'"),
+            std::string::npos)
+      << unknown.err;
+  EXPECT_EQ(ReadFile(IntrinsicsFile()), kOldIntrinsics);
+}
+
+TEST_F(CameraWizard, ViewsOutsideTenTo200AreRefused) {
+  for (const char* views : {"9", "201", "0", "12.5", "many"}) {
+    const Outcome o = CameraWizardWithoutServer(
+        dir_, std::string("--board ") + kBoard + " --views " + views + " --yes");
+    EXPECT_EQ(o.exit_code, 2) << views << ": " << o.out << o.err;
+    EXPECT_NE(
+        o.err.find(std::string("--views: '") + views + "' is not a whole number from 10 to 200"),
+        std::string::npos)
+        << o.err;
+  }
+  EXPECT_EQ(ReadFile(IntrinsicsFile()), kOldIntrinsics);
+}
+
 }  // namespace
 }  // namespace ostnav

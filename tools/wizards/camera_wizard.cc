@@ -10,6 +10,7 @@
 #include "tools/wizards/live_wizards.h"
 
 #include "core/clock.h"
+#include "core/refused_input.h"
 
 #include <algorithm>
 #include <chrono>
@@ -82,9 +83,12 @@ int RunCameraWizard(WizardSession& session, WizardTerminal& terminal, const Live
                     "and move it into every part of the image, corners too; hold it still a "
                     "moment at each pose (a view counts only when it shows a new tilt or a new "
                     "region)"));
-  const server::CommandReply started = session.SendOk(Cat(
+  const server::CommandReply started = session.Send(Cat(
       "<Command Name=\"StartCapture\" Kind=\"camera\" Camera=\"", XmlEscaped(options.camera_device),
       "\" Board=\"", XmlEscaped(options.board), "\" Views=\"", std::to_string(views), "\"/>"));
+  // The server refuses a camera it does not have (naming those it has), a board or a view count
+  // it cannot use: refused input, nothing to save.
+  if (!started.result) throw RefusedInput(Cat("the camera capture: ", started.message));
   terminal.Say(Cat("  the server saves an accepted calibration into ",
                    started.Field("IntrinsicsFile"), "; the views go to ",
                    started.Field("ImagesFolder")));

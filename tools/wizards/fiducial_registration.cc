@@ -43,8 +43,11 @@ FiducialRegistration CollectAndRegisterFiducials(WizardSession& session, WizardT
   std::size_t announced = 0;
   const server::CommandReply stop = session.Capture(
       Cat("<Command Name=\"StartCapture\" Kind=\"landmarks\" Tool=\"", XmlEscaped(o.tool),
-          "\" Reference=\"", XmlEscaped(o.reference), "\" Poses=\"", std::to_string(wanted),
-          "\"/>"),
+          "\" Reference=\"", XmlEscaped(o.reference), "\" Poses=\"", std::to_string(wanted), "\"",
+          options.landmark_rule.empty()
+              ? std::string()
+              : Cat(" LandmarkRule=\"", XmlEscaped(options.landmark_rule), "\""),
+          "/>"),
       terminal, "fiducials", [&](const server::CommandReply& progress) {
         const std::vector<Eigen::Vector3d> found = PointListField(progress, "Landmarks");
         for (; announced < found.size(); ++announced) {

@@ -1,5 +1,6 @@
 // `ostnav-calibrate live ...`: the command line of the live wizards and what they share.
 #include "calibration/calibration_board.h"
+#include "calibration/landmark_detector.h"
 #include "core/refused_input.h"
 #include "core/transform_name.h"
 #include "registration/point_csv.h"
@@ -20,18 +21,22 @@ namespace ostnav::wizards {
 const char* const kLiveUsage =
     R"(  ostnav-calibrate live pivot|axis|points|surface|hand-eye|camera --server HOST:PORT --secret-file F
                         [--tool Stylus] [--reference Reference] [--poses N] [--yes | --no]
-                        [--timeout-s S] ...
+                        [--timeout-s S] [--scenario-zero-unix-s U --start-at-scenario-s T] ...
       terminal wizards against a running ostnav-server: what to do next, live tool visibility, a
       progress bar of the capture (only poses that add information count), the result and its
       quality against the acceptance limit, then accept (the server saves a new version) or
-      reject (nothing is overwritten); --yes / --no answer for scripts.
+      reject (nothing is overwritten); --yes / --no answer for scripts; a scripted session
+      (tools/demo.sh) starts the capture when the streamed poses reach scenario time T, its time
+      0 being the Unix time U.
       pivot    [--poses 100] [--accept-rms-mm 1.0]           StylusTipToStylus from pivoting
       axis     [--poses 40] [--accept-wobble-deg 1.0]        the shaft, from spinning about it
       points   --fixed F.csv [--targets T.csv] [--fle-mm X] [--image-frame Image] [--auto-match]
                [--accept-rms-mm 2.0]   fiducials touched hands-free (hold the tip still 1 s while
                rocking the shaft); by name in the file's order, or matched automatically when the
                file has no names (or --auto-match); FRE, residuals, leave-one-out, predicted TRE;
-               saves <Reference>To<Image>
+               saves <Reference>To<Image>; [--landmark-rule plus|filtered]: PLUS's (every tip
+               within 1.5 mm for 1 s) or the filtered one (the mean of 1.2 s, its standard error
+               and drift under limits: for a tip that jitters more)
       surface  the points options and --surface S.stl [--surface-points 300] [--spacing-mm 2]
                [--accept-rms-mm 1.0]   fiducials first, then the tip swept over the anatomy, ICP
                from the paired-point result with the fiducials kept (S1's combined registration)
@@ -40,9 +45,10 @@ const char* const kLiveUsage =
                and tags moved in view of both (AX = YB): saves CamAToTracker and
                ReferenceTagsToReference
       camera   --camera CamA --board chessboard:COLSxROWS:SQUARE_MM|charuco:...|aprilgrid:...
-               [--views 15] [--accept-rms-px 1.0]   a board shown to the server's camera at new
-               tilts and in new image regions: intrinsics and distortion, RMS and per-view
-               errors; saves the camera's intrinsics file (read at the server's next start)
+               [--views 15 (10 to 200)] [--accept-rms-px 1.0]   a board shown to the server's
+               camera at new tilts and in new image regions: intrinsics and distortion, RMS and
+               per-view errors; saves the camera's intrinsics file (in force at once); an unknown
+               camera, a bad board or a view count out of range is refused (exit 2)
   live exit codes: 0 accepted and saved; 1 error; 2 result not acceptable (nothing saved); 3
   rejected (nothing saved)
 )";
@@ -63,6 +69,10 @@ double Number(const std::string& option, const std::string& text) {
   return value;
 }
 
+// The camera capture's range of views (the server refuses others).
+constexpr int kMinCameraViews = 10;
+constexpr int kMaxCameraViews = 200;
+
 int WholeNumber(const std::string& option, const std::string& text, int low, int high) {
   const double value = Number(option, text);
   if (value != std::floor(value) || value < low || value > high) {
@@ -81,15 +91,22 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
     throw WizardUsageError("live needs a wizard: pivot, axis, points, surface, hand-eye or camera");
   }
   *kind = args.front();
-  const std::set<std::string> common = {"--server",    "--secret-file", "--tool",
-                                        "--reference", "--poses",       "--timeout-s"};
+  const std::set<std::string> common = {"--server",
+                                        "--secret-file",
+                                        "--tool",
+                                        "--reference",
+                                        "--poses",
+                                        "--timeout-s",
+                                        "--scenario-zero-unix-s",
+                                        "--start-at-scenario-s"};
   std::map<std::string, std::set<std::string>> specific = {
       {"pivot", {"--accept-rms-mm"}},
       {"axis", {"--accept-wobble-deg"}},
-      {"points", {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame"}},
+      {"points",
+       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--landmark-rule"}},
       {"surface",
-       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--surface",
-        "--surface-points", "--spacing-mm"}},
+       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--landmark-rule",
+        "--surface", "--surface-points", "--spacing-mm"}},
       {"hand-eye", {"--tracker", "--camera", "--accept-rotation-deg", "--accept-translation-mm"}},
       {"camera", {"--camera", "--board", "--views", "--accept-rms-px"}}};
   const std::set<std::string> flags = *kind == "points" || *kind == "surface"
@@ -134,6 +151,18 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
     options.session.capture_timeout_s = Number("--timeout-s", values["--timeout-s"]);
     if (options.session.capture_timeout_s <= 0) throw WizardUsageError("--timeout-s must be > 0");
   }
+  if (values.count("--scenario-zero-unix-s") != values.count("--start-at-scenario-s")) {
+    throw WizardUsageError("--scenario-zero-unix-s and --start-at-scenario-s go together");
+  }
+  if (values.count("--start-at-scenario-s")) {
+    options.scenario_zero_unix_s =
+        Number("--scenario-zero-unix-s", values["--scenario-zero-unix-s"]);
+    options.start_at_scenario_s = Number("--start-at-scenario-s", values["--start-at-scenario-s"]);
+    if (*options.scenario_zero_unix_s <= 0 || *options.start_at_scenario_s < 0) {
+      throw WizardUsageError(
+          "--scenario-zero-unix-s must be a Unix time (> 0) and --start-at-scenario-s >= 0");
+    }
+  }
   if (given_flags.count("--yes") && given_flags.count("--no")) {
     throw WizardUsageError("--yes and --no contradict each other");
   }
@@ -154,6 +183,13 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
     }
     if (values.count("--image-frame")) options.image_frame = values["--image-frame"];
     options.auto_match = given_flags.count("--auto-match") != 0;
+    if (values.count("--landmark-rule")) {
+      options.landmark_rule = values["--landmark-rule"];
+      if (!calibration::LandmarkRuleFromString(options.landmark_rule)) {
+        throw WizardUsageError(
+            Cat("--landmark-rule must be plus or filtered, not '", options.landmark_rule, "'"));
+      }
+    }
   }
   if (*kind == "surface") {
     options.surface_mesh = required("--surface");
@@ -195,12 +231,23 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
   if (*kind == "camera") {
     options.camera_device = required("--camera");
     options.board = required("--board");
+    // A board or a view count the calibration cannot use is refused input (exit 2), before the
+    // technician starts moving the board.
     try {
       calibration::ParseBoardSpec(options.board);
     } catch (const std::invalid_argument& error) {
-      throw WizardUsageError(Cat("live camera: --board '", options.board, "': ", error.what()));
+      throw RefusedInput(error.what());  // "--board TEXT: what is wrong"
     }
-    if (values.count("--views")) options.views = WholeNumber("--views", values["--views"], 5, 200);
+    if (values.count("--views")) {
+      try {
+        options.views = WholeNumber("--views", values["--views"], kMinCameraViews, kMaxCameraViews);
+      } catch (const WizardUsageError&) {
+        throw RefusedInput(Cat("--views: '", values["--views"], "' is not a whole number from ",
+                               std::to_string(kMinCameraViews), " to ",
+                               std::to_string(kMaxCameraViews),
+                               " (fewer views cannot be trusted)"));
+      }
+    }
     if (values.count("--accept-rms-px")) {
       options.accept_rms_px = Number("--accept-rms-px", values["--accept-rms-px"]);
       if (*options.accept_rms_px <= 0) throw WizardUsageError("--accept-rms-px must be > 0");
@@ -262,6 +309,10 @@ int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::o
     WizardTerminal terminal(in, out, options.answer, isatty(STDOUT_FILENO) == 1);
     WizardSession session(options.session);
     session.WaitForStream(1.0);
+    if (options.start_at_scenario_s) {
+      session.WaitForScenarioTime(*options.scenario_zero_unix_s, *options.start_at_scenario_s,
+                                  terminal);
+    }
     if (kind == "camera") {  // the camera's frames stay in the server: no tools to show
       terminal.Say(Cat("ostnav-calibrate live camera: connected to ostnav-server at ",
                        options.session.host, ":", std::to_string(options.session.port)));

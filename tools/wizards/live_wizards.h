@@ -49,6 +49,10 @@ extern const char* const kLiveUsage;
 struct LiveOptions {
   WizardOptions session;
   Answer answer = Answer::kAsk;
+  // A scripted session (tools/demo.sh): the capture starts when the stream reaches scenario time
+  // start_at_scenario_s, the scenario's time 0 being scenario_zero_unix_s (Unix s).
+  std::optional<double> scenario_zero_unix_s;
+  std::optional<double> start_at_scenario_s;
   std::optional<double> accept_rms_mm;      // pivot RMS, points FRE, surface ICP RMS
   std::optional<double> accept_wobble_deg;  // axis wobble RMS
   // points and surface:
@@ -57,6 +61,9 @@ struct LiveOptions {
   std::optional<double> fle_mm;       // fiducial localisation error; else from FRE
   std::string image_frame = "Image";  // the registration is <Reference>To<image_frame>
   bool auto_match = false;            // match named fiducials automatically too
+  // The landmark rule of the fiducial capture ("plus", "filtered": calibration/
+  // landmark_detector.h); empty: the server's default (PLUS's).
+  std::string landmark_rule;
   // surface:
   std::string surface_mesh;  // STL (or OBJ, PLY, VTP, VTK) in the image frame
   int surface_points = 300;
@@ -75,7 +82,8 @@ struct LiveOptions {
   std::optional<double> accept_rms_px;
 };
 
-// Parses the arguments after `live` (the kind first). Throws WizardUsageError.
+// Parses the arguments after `live` (the kind first). Throws WizardUsageError, or RefusedInput
+// for a camera board or view count the calibration cannot use.
 class WizardUsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -120,6 +120,46 @@ std::optional<igtl::LatestTransform> WizardSession::WaitForTransform(const std::
   return client_.WaitForTransform(name, after_count, timeout_s);
 }
 
+std::optional<double> WizardSession::StreamTimeSince(double zero_unix_s) const {
+  std::optional<double> latest_unix_s;
+  for (const std::string& name : client_.Names()) {
+    if (const auto latest = client_.Latest(name)) {
+      const double unix_s = FromIgtlTimestamp(latest->transform.timestamp);
+      if (!latest_unix_s || unix_s > *latest_unix_s) latest_unix_s = unix_s;
+    }
+  }
+  if (!latest_unix_s) return std::nullopt;
+  return *latest_unix_s - zero_unix_s;
+}
+
+void WizardSession::WaitForScenarioTime(double zero_unix_s, double at_s,
+                                        WizardTerminal& terminal) const {
+  // When the stream should get there by this machine's clock, and a margin for a slow server.
+  constexpr double kMarginS = 10;
+  const double now_unix_s = UnixSecondsFromProcessSeconds(NowSeconds());
+  const double give_up_s = NowSeconds() + std::max(0.0, zero_unix_s + at_s - now_unix_s) + kMarginS;
+  std::optional<double> stream_s = StreamTimeSince(zero_unix_s);
+  if (stream_s && *stream_s > at_s + 1) {
+    terminal.Say(Cat("(the stream is at scenario time ", Fixed(*stream_s, 2), " s, ",
+                     Fixed(*stream_s - at_s, 2), " s past this step's start at ", Fixed(at_s, 2),
+                     " s)"));
+    return;
+  }
+  while (!stream_s || *stream_s < at_s) {
+    if (NowSeconds() > give_up_s) {
+      throw WizardError(
+          Cat("the stream did not reach scenario time ", Fixed(at_s, 2), " s (it is at ",
+              stream_s ? Cat(Fixed(*stream_s, 2), " s") : std::string("nothing yet"), ")"));
+    }
+    terminal.Status(Cat("waiting for scenario time ", Fixed(at_s, 2), " s: the stream is at ",
+                        stream_s ? Cat(Fixed(*stream_s, 2), " s") : std::string("nothing yet")));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    stream_s = StreamTimeSince(zero_unix_s);
+  }
+  terminal.Status(Cat("scenario time ", Fixed(*stream_s, 2), " s: starting"), true);
+  terminal.EndStatus();
+}
+
 server::CommandReply WizardSession::Send(const std::string& xml) {
   igtl::Command command;
   command.id = next_id_++;

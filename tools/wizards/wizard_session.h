@@ -54,6 +54,17 @@ class WizardSession {
                                                         std::uint64_t after_count,
                                                         double timeout_s) const;
 
+  // The scenario time the stream has reached: the latest measurement time of any transform
+  // streamed (its OpenIGTLink timestamp, Unix s) less `zero_unix_s`, the Unix time of the
+  // scenario's time 0. nullopt before the first transform.
+  std::optional<double> StreamTimeSince(double zero_unix_s) const;
+  // Waits until the stream has reached scenario time `at_s` (StreamTimeSince(zero_unix_s)), so a
+  // scripted session's wizard starts its capture when the data says the phase has begun, however
+  // late or early this program started; shows where the stream is meanwhile, and says so when it
+  // was already more than a second past `at_s`. Throws WizardError when the stream does not get
+  // there within 10 s of when it should.
+  void WaitForScenarioTime(double zero_unix_s, double at_s, WizardTerminal& terminal) const;
+
   // Sends the command XML with the secret; returns the reply (false ones too). Throws
   // WizardError when no reply comes in time or the reply is not a command reply.
   server::CommandReply Send(const std::string& xml);

@@ -1,4 +1,7 @@
-// `make demo` (tools/demo.sh) as CI runs it. With a small DEMO_SECONDS it runs to completion: the
+// `make demo` (tools/demo.sh) as CI runs it. With a small DEMO_SECONDS it runs to completion (every
+// step but the hybrid room, step 4, which only prints the status of a server on
+// configs/demo-hybrid.json: step 1 checks that file, and tests/server/hybrid_room_test.cc runs and
+// checks its devices and fusion; leaving it out saves 6 s of CI): the
 // scripted session's live wizards (pivot, axis, fiducials, surface) are accepted and their results
 // are accurate against the scenario's truth (configs/sim/demo-session.json: the stylus tip, the
 // patient reference; the phantom where configs/demo-scene.json's ImageToReference puts it), the
@@ -217,7 +220,7 @@ bool Yellowish(const cv::Vec3b& bgr) {
 TEST(Demo, RunsToCompletionCalibratingLiveAndNavigatingToTheTarget) {
   const fs::path log = fs::temp_directory_path() / (Token("ostnav_demo_run") + ".log");
   const std::string token = Token("run");
-  const pid_t demo = StartDemo(3, "", token, log);
+  const pid_t demo = StartDemo(3, "1,2,3,5", token, log);
   const int status = WaitFor(demo, 140);
   if (status == -1) ::kill(-demo, SIGKILL), ::waitpid(demo, nullptr, 0);
   const std::string output = ReadFile(log);
