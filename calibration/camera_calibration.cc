@@ -80,13 +80,14 @@ CameraCalibrationResult CalibrateCamera(const std::vector<CameraCalibrationView>
     image_points.push_back(std::move(image));
   }
 
-  cv::Mat camera_matrix, distortion;
+  cv::Mat camera_matrix, distortion, intrinsics_sd, extrinsics_sd, per_view_errors;
   std::vector<cv::Mat> rvecs, tvecs;
   int flags = 0;
   if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
   const double rms = cv::calibrateCamera(
       object_points, image_points, cv::Size(width, height), camera_matrix, distortion, rvecs, tvecs,
-      flags, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+      intrinsics_sd, extrinsics_sd, per_view_errors, flags,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
 
   CameraCalibrationResult result;
   result.camera.width = width;
@@ -98,6 +99,10 @@ CameraCalibrationResult CalibrateCamera(const std::vector<CameraCalibrationView>
   for (int i = 0; i < static_cast<int>(distortion.total()); ++i)
     result.camera.distortion.push_back(distortion.at<double>(i));
   result.rms_px = rms;
+  // stdDeviationsIntrinsics: fx, fy, cx, cy, then the distortion coefficients.
+  if (intrinsics_sd.total() >= 4)
+    result.principal_point_sd_px =
+        Eigen::Vector2d(intrinsics_sd.at<double>(2), intrinsics_sd.at<double>(3));
 
   std::vector<Eigen::Vector3d> normals;
   for (std::size_t v = 0; v < views.size(); ++v) {
@@ -151,6 +156,8 @@ std::string FormatIntrinsicsJson(const CameraCalibrationResult& result) {
   json["per_image_px"] = result.per_image_px;
   json["width"] = result.camera.width;
   json["height"] = result.camera.height;
+  json["principal_point_sd_px"] = {result.principal_point_sd_px.x(),
+                                   result.principal_point_sd_px.y()};
   return json.dump(2) + "\n";
 }
 
@@ -178,6 +185,7 @@ PinholeCamera LoadIntrinsics(const std::filesystem::path& path) {
   root.Optional<std::vector<double>>("per_image_px", {});
   camera.width = root.Optional<int>("width", 0, AtLeast(0));
   camera.height = root.Optional<int>("height", 0, AtLeast(0));
+  root.Optional<std::vector<double>>("principal_point_sd_px", {});  // the server's (optional)
   root.RejectUnknownKeys();
   return camera;
 }

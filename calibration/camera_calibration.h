@@ -3,7 +3,7 @@
 // OpenCV's calibrateCamera (Zhang's method, then Levenberg-Marquardt over every view), and the
 // intrinsics file the server reads (server/devices/camera/camera_intrinsics.h's format):
 //   {"fx", "fy", "cx", "cy", "distortion": [k1, k2, p1, p2, k3], "rms_px", "per_image_px",
-//    "width", "height"}
+//    "width", "height", "principal_point_sd_px": [sd cx, sd cy]}
 //
 //   std::vector<CameraCalibrationView> views = ...;   // board points and their pixels per image
 //   const CameraCalibrationResult r = CalibrateCamera(views, 1920, 1080);
@@ -52,7 +52,11 @@ struct CameraCalibrationOptions {
 
 struct CameraCalibrationResult {
   PinholeCamera camera;
-  double rms_px = 0;                 // over every point of every view
+  double rms_px = 0;  // over every point of every view
+  // Standard errors of cx, cy (OpenCV's calibrateCamera with stdDeviationsIntrinsics, from the
+  // Jacobian and the residuals' variance): a principal point error shifts every pixel of a view
+  // alike, which the pose covariance includes (server/devices/camera/reprojection_covariance.h).
+  Eigen::Vector2d principal_point_sd_px = Eigen::Vector2d::Zero();
   std::vector<double> per_image_px;  // RMS per view, in the order given
   std::vector<std::string> view_names;
   std::vector<Rigid3> board_to_camera;  // per view

@@ -162,7 +162,8 @@ void ExpectRecovered(const Outcome& outcome, const char* board, double corner_to
   std::cout << board << ": " << outcome.found << " of " << outcome.rendered
             << " views found, corner error " << outcome.corner_error_px << " px, rms "
             << outcome.result.rms_px << " px; fx " << c.fx << " fy " << c.fy << " cx " << c.cx
-            << " cy " << c.cy << "; corner distortion error "
+            << " cy " << c.cy << " (standard errors " << outcome.result.principal_point_sd_px.x()
+            << " " << outcome.result.principal_point_sd_px.y() << "); corner distortion error "
             << WorstCornerDistortionError(c, truth) << " px; distortion";
   for (double k : c.distortion) std::cout << " " << k;
   std::cout << "; worst view "
@@ -174,6 +175,9 @@ void ExpectRecovered(const Outcome& outcome, const char* board, double corner_to
   EXPECT_NEAR(c.fy, truth.fy, 0.005 * truth.fy);
   EXPECT_NEAR(c.cx, truth.cx, 2.0);
   EXPECT_NEAR(c.cy, truth.cy, 2.0);
+  // OpenCV's standard errors of the principal point (for the pose covariance): given and small.
+  EXPECT_GT(outcome.result.principal_point_sd_px.minCoeff(), 0.0);
+  EXPECT_LT(outcome.result.principal_point_sd_px.maxCoeff(), 1.0);
   EXPECT_LT(WorstCornerDistortionError(c, truth), corner_tolerance_px);
   EXPECT_LT(outcome.result.rms_px, 0.3);
   EXPECT_EQ(outcome.result.per_image_px.size(), static_cast<std::size_t>(outcome.found));

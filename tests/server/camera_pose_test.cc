@@ -6,6 +6,7 @@
 #include "core/pose_covariance.h"
 #include "server/devices/camera/body_pose.h"
 #include "server/devices/camera/pose_fusion.h"
+#include "server/devices/camera/reprojection_covariance.h"
 #include "server/devices/camera/tag_detector.h"
 
 #include <gtest/gtest.h>
@@ -78,6 +79,7 @@ TEST(CameraBodyPose, FourTagPlateIsAccurateAndItsCovarianceIsHonest) {
   constexpr double kSigmaPx = 0.2;
   server::BodyPoseOptions options;
   options.tag.sigma_px = kSigmaPx;
+  options.tag.shared_offset_px = 0;  // this noise model has no error shared by a view's corners
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> tilt(0, 50), azimuth(0, 360), distance(350, 900);
   double nees_sum = 0, t_err2 = 0;
@@ -97,6 +99,55 @@ TEST(CameraBodyPose, FourTagPlateIsAccurateAndItsCovarianceIsHonest) {
               kSigmaPx, std::sqrt(t_err2 / kTrials), mean_nees);
   // The mean of 400 chi-square(6) values has standard deviation sqrt(12 / 400) = 0.17.
   EXPECT_NEAR(mean_nees, 6.0, 0.7);
+}
+
+// The shared-offset term: shifting every ideal pixel of a view by d moves the refitted pose by
+// A d (reprojection_covariance.h), so with no independent noise the covariance of a shift of
+// covariance diag(s^2, s^2) is s^2 (A e_u e_u^T A^T + A e_v e_v^T A^T): checked against refits of
+// shifted pixels, to 1 % of the largest entry.
+TEST(CameraBodyPose, TheSharedOffsetTermIsThePoseChangeACommonPixelShiftCauses) {
+  const sim::SimCamera sim_camera = TestCamera();
+  server::CameraIntrinsics intrinsics = IntrinsicsOf(sim_camera);
+  intrinsics.distortion.clear();  // ideal pixels are the projections
+  const TagLayout layout = PlateLayout();
+  std::vector<Eigen::Vector3d> object;
+  for (const auto& tag : layout.tags)
+    for (const Eigen::Vector3d& c : layout.CornersInBody(tag)) object.push_back(c);
+  const Rigid3 truth = TiltedPose(550, 30, 40, Eigen::Vector3d(40, -25, 0));
+  const auto project = [&](const Eigen::Vector2d& shift) {
+    std::vector<Eigen::Vector2d> pixels;
+    for (const Eigen::Vector3d& p : object) {
+      const Eigen::Vector3d c = truth * p;
+      pixels.emplace_back(intrinsics.fx * c.x() / c.z() + intrinsics.cx + shift.x(),
+                          intrinsics.fy * c.y() / c.z() + intrinsics.cy + shift.y());
+    }
+    return pixels;
+  };
+  constexpr double kShiftPx = 0.05;
+  PoseCovariance from_refits = PoseCovariance::Zero();
+  for (const Eigen::Vector2d& shift :
+       {Eigen::Vector2d(kShiftPx, 0), Eigen::Vector2d(0, kShiftPx)}) {
+    const server::TagPoseSolution refit =
+        server::RefinePose(object, project(shift), intrinsics, truth);
+    const PoseTangent xi = Se3Log(refit.tag_to_camera * truth.inverse());  // refit = Exp(xi) truth
+    from_refits += xi * xi.transpose();
+  }
+  const PoseCovariance predicted =
+      server::ReprojectionCovariance(object, truth, intrinsics.fx, intrinsics.fy, 0,
+                                     Eigen::Matrix2d::Identity() * kShiftPx * kShiftPx);
+  EXPECT_LT((predicted - from_refits).cwiseAbs().maxCoeff(),
+            0.01 * from_refits.cwiseAbs().maxCoeff())
+      << "predicted\n"
+      << predicted << "\nfrom refits\n"
+      << from_refits;
+
+  // The camera's share: the principal point's standard errors plus the detector's floor.
+  intrinsics.cx_sd_px = 0.3;
+  intrinsics.cy_sd_px = 0.4;
+  const Eigen::Matrix2d c = server::SharedOffsetCovariance(intrinsics, 0.03);
+  EXPECT_NEAR(c(0, 0), 0.09 + 0.0009, 1e-15);
+  EXPECT_NEAR(c(1, 1), 0.16 + 0.0009, 1e-15);
+  EXPECT_EQ(c(0, 1), 0);
 }
 
 TEST(CameraBodyPose, OneTagOfTheBodyStillGivesItsPoseAndAWrongIdIsIgnored) {
@@ -186,6 +237,7 @@ TEST(CameraFusion, ThreeCamerasFusedBeatEachCameraAloneWithAnHonestCovariance) {
   constexpr double kSigmaPx = 0.25;
   server::BodyPoseOptions options;
   options.tag.sigma_px = kSigmaPx;
+  options.tag.shared_offset_px = 0;  // this noise model has no error shared by a view's corners
   // Three cameras on an arc 600 mm from the body, looking at it; the rig frame is camera 0's.
   std::vector<Rigid3> camera_to_rig;
   for (double yaw_deg : {0.0, 35.0, -40.0}) {

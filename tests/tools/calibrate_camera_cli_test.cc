@@ -138,8 +138,10 @@ TEST_F(CalibrateCameraCli, CameraRecoversTheIntrinsicsAndNamesTheRejectedImage) 
   const Json file = Json::parse(Slurp(Path("camA.json")));
   std::vector<std::string> keys;
   for (const auto& [key, value] : file.items()) keys.push_back(key);
-  EXPECT_EQ(keys, (std::vector<std::string>{"cx", "cy", "distortion", "fx", "fy", "height",
-                                            "per_image_px", "rms_px", "width"}));
+  EXPECT_EQ(keys,
+            (std::vector<std::string>{"cx", "cy", "distortion", "fx", "fy", "height",
+                                      "per_image_px", "principal_point_sd_px", "rms_px", "width"}));
+  EXPECT_GT(file["principal_point_sd_px"][0].get<double>(), 0.0);
   EXPECT_EQ(file["width"], 640);
   EXPECT_EQ(file["distortion"].size(), 5u);
 

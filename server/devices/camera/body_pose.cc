@@ -66,8 +66,9 @@ std::optional<BodyPose> EstimateBodyPose(const TagLayout& layout,
   }
   result.reprojection_px = ReprojectionRms(object, ideal, intrinsics, result.body_to_camera);
   if (!(result.reprojection_px <= options.max_reprojection_px)) return std::nullopt;
-  result.covariance = ReprojectionCovariance(object, result.body_to_camera, intrinsics.fx,
-                                             intrinsics.fy, options.tag.sigma_px);
+  result.covariance = ReprojectionCovariance(
+      object, result.body_to_camera, intrinsics.fx, intrinsics.fy, options.tag.sigma_px,
+      SharedOffsetCovariance(intrinsics, options.tag.shared_offset_px));
   return result;
 }
 

@@ -6,7 +6,8 @@
 // places resolve the single-tag flip; a body seen through one tag only inherits that tag's
 // ambiguity handling (tag_pose.h).
 //
-// The covariance comes from the reprojection Jacobian of all corners (reprojection_covariance.h).
+// The covariance comes from the reprojection Jacobian of all corners, with the error every corner
+// of the view shares (the detector's, the principal point's) included (reprojection_covariance.h).
 
 #include "core/rigid_transform.h"
 #include "core/tag_layout.h"

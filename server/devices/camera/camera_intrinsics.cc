@@ -33,6 +33,20 @@ CameraIntrinsics FromNode(const ConfigNode& root) {
   intrinsics.per_image_px = root.Optional<std::vector<double>>("per_image_px", {});
   intrinsics.width = root.Optional<int>("width", 0, AtLeast(0));
   intrinsics.height = root.Optional<int>("height", 0, AtLeast(0));
+  const std::vector<double> principal_point_sd =
+      root.Optional<std::vector<double>>("principal_point_sd_px", {});
+  if (!principal_point_sd.empty()) {
+    if (principal_point_sd.size() != 2) {
+      std::string reason = "expected 2 numbers (cx, cy), found ";
+      reason += std::to_string(principal_point_sd.size());
+      root.FailAt("principal_point_sd_px", reason);
+    }
+    for (double value : principal_point_sd)
+      if (!std::isfinite(value) || value < 0)
+        root.FailAt("principal_point_sd_px", "standard errors must be finite and >= 0");
+    intrinsics.cx_sd_px = principal_point_sd[0];
+    intrinsics.cy_sd_px = principal_point_sd[1];
+  }
   root.RejectUnknownKeys();
   return intrinsics;
 }
@@ -58,6 +72,8 @@ std::string FormatCameraIntrinsics(const CameraIntrinsics& intrinsics) {
   json["per_image_px"] = intrinsics.per_image_px;
   if (intrinsics.width > 0) json["width"] = intrinsics.width;
   if (intrinsics.height > 0) json["height"] = intrinsics.height;
+  if (intrinsics.cx_sd_px > 0 || intrinsics.cy_sd_px > 0)
+    json["principal_point_sd_px"] = {intrinsics.cx_sd_px, intrinsics.cy_sd_px};
   return json.dump(2) + "\n";
 }
 

@@ -7,7 +7,9 @@
 //   {"fx": 1400.2, "fy": 1399.8, "cx": 959.1, "cy": 540.3,
 //    "distortion": [k1, k2, p1, p2, k3],     // OpenCV's order; 0, 4, 5, 8, 12 or 14 numbers
 //    "rms_px": 0.21, "per_image_px": [0.19, 0.23, ...],
-//    "width": 1920, "height": 1080}          // optional: the image size it was calibrated at
+//    "width": 1920, "height": 1080,          // optional: the image size it was calibrated at
+//    "principal_point_sd_px": [0.4, 0.3]}   // optional: standard errors of cx, cy (OpenCV's
+//                                           // stdDeviationsIntrinsics); files without it load
 // Pixel convention: OpenCV's, the centre of the top-left pixel is (0, 0).
 
 #include <Eigen/Core>
@@ -24,6 +26,10 @@ struct CameraIntrinsics {
   double rms_px = 0;               // RMS reprojection error of the calibration
   std::vector<double> per_image_px;
   int width = 0, height = 0;  // 0 when not given
+  // Standard errors of cx, cy from the calibration (0 when not given): a principal point error
+  // shifts every corner of a view alike, which the pose covariance must include
+  // (reprojection_covariance.h).
+  double cx_sd_px = 0, cy_sd_px = 0;
 
   Eigen::Matrix3d CameraMatrix() const;
 };

@@ -133,8 +133,9 @@ TagPose EstimateTagPose(const std::array<Eigen::Vector2d, 4>& ideal_corners_px, 
   if (pose.choice == TagPoseChoice::kAmbiguous && pose.error_ratio > options.min_error_ratio)
     pose.choice = TagPoseChoice::kByErrorRatio;
 
-  pose.covariance = ReprojectionCovariance(object, pose.best.tag_to_camera, intrinsics.fx,
-                                           intrinsics.fy, options.sigma_px);
+  pose.covariance = ReprojectionCovariance(
+      object, pose.best.tag_to_camera, intrinsics.fx, intrinsics.fy, options.sigma_px,
+      SharedOffsetCovariance(intrinsics, options.shared_offset_px));
   return pose;
 }
 

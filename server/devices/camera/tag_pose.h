@@ -13,6 +13,7 @@
 #include "core/tag_layout.h"
 #include "core/timed_pose.h"
 #include "server/devices/camera/camera_intrinsics.h"
+#include "server/devices/camera/reprojection_covariance.h"
 
 #include <Eigen/Core>
 
@@ -45,7 +46,11 @@ struct TagPose {
 };
 
 struct TagPoseOptions {
-  double sigma_px = 0.1;         // calibrated corner noise, for the covariance
+  double sigma_px = 0.1;  // calibrated corner noise, for the covariance
+  // The sd of an error shared by every corner of a view that the detector makes (px per axis;
+  // reprojection_covariance.h: measured at decimation 2). The calibration's principal point
+  // standard errors are added to it.
+  double shared_offset_px = kDetectorSharedOffsetPx;
   double min_error_ratio = 3.0;  // second / best above this resolves by error alone
   // The previous pose decides when one solution is this many times nearer to it (in rotation)
   // than the other.
