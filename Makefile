@@ -19,7 +19,7 @@ PACKAGES := \
   build-essential cmake ninja-build pkg-config clang-format \
   libeigen3-dev libopencv-dev libopencv-contrib-dev libapriltag-dev libvtk9-dev \
   libglfw3-dev libgl-dev libgl1-mesa-dri libceres-dev libusb-1.0-0-dev \
-  nlohmann-json3-dev libspdlog-dev zlib1g-dev libtinyxml2-dev libgdcm-dev \
+  nlohmann-json3-dev libspdlog-dev zlib1g-dev libtinyxml2-dev libgdcm-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libopenigtlink-dev \
   xvfb xauth
 

@@ -117,7 +117,7 @@ if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_s
   target_compile_definitions(ostnav_test_processes PRIVATE
     OSTNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
   ostnav_layer_tests(tools ostnav_core ostnav_registration ostnav_test_support
-    ostnav_test_processes nlohmann_json::nlohmann_json)
+    ostnav_test_processes nlohmann_json::nlohmann_json ostnav_cli)
   add_dependencies(tools_tests ostnav-calibrate ostnav-sim-record ostnav-seq)
   if(TARGET ostnav-verify)
     add_dependencies(tools_tests ostnav-verify)

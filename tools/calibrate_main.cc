@@ -33,6 +33,7 @@
 #include "registration/paired_point.h"
 #include "registration/point_csv.h"
 #include "registration/triangle_mesh.h"
+#include "tools/cli/options.h"
 
 #include <nlohmann/json.hpp>
 
@@ -47,7 +48,6 @@
 #include <iostream>
 #include <map>
 #include <optional>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -117,10 +117,7 @@ bad command line)
 )";
 
 // A wrong command line: exit 1 with the usage.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ostnav::cli::UsageError;
 
 // A result that was computed but must not be trusted (exit 2). Its numbers have been printed.
 class UntrustedResult : public std::runtime_error {
@@ -131,71 +128,23 @@ class UntrustedResult : public std::runtime_error {
 // ----------------------------------------------------------------------------------------------
 // Command line
 
-// Options of one subcommand: --name value, or --name alone for flags.
-class Arguments {
- public:
-  Arguments(const std::vector<std::string>& args, const std::set<std::string>& value_options,
-            const std::set<std::string>& flag_options) {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& name = args[i];
-      if (values_.count(name) != 0 || flags_.count(name) != 0) {
-        throw UsageError(name + " is given twice");
-      }
-      if (value_options.count(name) != 0) {
-        if (i + 1 >= args.size()) throw UsageError(name + " needs a value");
-        values_[name] = args[++i];
-      } else if (flag_options.count(name) != 0) {
-        flags_.insert(name);
-      } else {
-        throw UsageError("unknown option or argument '" + name + "'");
-      }
-    }
-  }
+constexpr const char* kJsonHelp = "one JSON object on stdout instead of the table";
 
-  std::optional<std::string> Get(const std::string& name) const {
-    const auto it = values_.find(name);
-    if (it == values_.end()) return std::nullopt;
-    return it->second;
-  }
-  std::string Required(const std::string& name) const {
-    const std::optional<std::string> value = Get(name);
-    if (!value) throw UsageError(name + " is required");
-    return *value;
-  }
-  bool Flag(const std::string& name) const { return flags_.count(name) != 0; }
-
- private:
-  std::map<std::string, std::string> values_;
-  std::set<std::string> flags_;
-};
-
-double ParseNumber(const std::string& what, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || !std::isfinite(value)) {
-    throw UsageError(what + ": '" + text + "' is not a finite number");
-  }
-  return value;
+// A subcommand's options parsed; nullopt when --help was asked for, after printing the
+// subcommand's synopsis and its declared options.
+std::optional<ostnav::cli::ParsedOptions> ParseSubcommand(const std::string& synopsis,
+                                                          const ostnav::cli::OptionSet& options,
+                                                          const std::vector<std::string>& args) {
+  ostnav::cli::ParsedOptions parsed = options.Parse(args);
+  if (!parsed.help()) return parsed;
+  std::cout << "usage: ostnav-calibrate " << synopsis << "\n" << options.Help();
+  return std::nullopt;
 }
 
 // "12.5,-4,-158" -> a vector.
 Eigen::Vector3d ParseVector3(const std::string& option, const std::string& text) {
-  std::vector<std::string> parts(1);
-  for (char c : text) {
-    if (c == ',') {
-      parts.emplace_back();
-    } else {
-      parts.back() += c;
-    }
-  }
-  if (parts.size() != 3) throw UsageError(option + " needs X,Y,Z, got '" + text + "'");
-  return {ParseNumber(option, parts[0]), ParseNumber(option, parts[1]),
-          ParseNumber(option, parts[2])};
+  const std::vector<double> xyz = ostnav::cli::ParseNumbers(option, text, 3);
+  return {xyz[0], xyz[1], xyz[2]};
 }
 
 // Inclusive zero-based frame range.
@@ -383,19 +332,33 @@ std::string RangeText(const ToolPoses& poses) {
          std::to_string(poses.frame_count);
 }
 
+// The options ReadToolPoses reads: pivot's and axis's.
+void DeclareToolPoses(ostnav::cli::OptionSet& options) {
+  options.Required("--recording", "F.igs.mha", "the tracking recording")
+      .Required("--tool", "StylusToTracker", "the tool's transform in the recording")
+      .Value("--reference", "ReferenceToTracker",
+             "results relative to this tool (default: the tracker)")
+      .Value("--frames", "A:B", "only frames A to B (inclusive, zero-based)");
+}
+
 // ----------------------------------------------------------------------------------------------
 // pivot
 
 int Pivot(const std::vector<std::string>& args) {
-  const Arguments a(args, {"--recording", "--tool", "--reference", "--frames"}, {"--json"});
-  const std::string recording = a.Required("--recording");
-  const std::string tool = a.Required("--tool");
-  const ToolPoses poses = ReadToolPoses(recording, tool, a.Get("--reference"), a.Get("--frames"));
+  ostnav::cli::OptionSet options;
+  DeclareToolPoses(options);
+  options.Flag("--json", kJsonHelp);
+  const auto a = ParseSubcommand("pivot --recording F.igs.mha --tool StylusToTracker [options]",
+                                 options, args);
+  if (!a) return 0;
+  const std::string recording = a->Required("--recording");
+  const std::string tool = a->Required("--tool");
+  const ToolPoses poses = ReadToolPoses(recording, tool, a->Get("--reference"), a->Get("--frames"));
   const ostnav::calibration::PivotResult r =
       ostnav::calibration::CalibratePivot(poses.tool_to_reference);
 
   const std::string quality = r.confident() ? "good" : "poor";
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["recording"] = recording;
     j["tool"] = tool;
@@ -442,13 +405,20 @@ int Pivot(const std::vector<std::string>& args) {
 // axis
 
 int Axis(const std::vector<std::string>& args) {
-  const Arguments a(
-      args, {"--recording", "--tool", "--reference", "--frames", "--tip", "--pivot-recording"},
-      {"--json"});
-  const std::string recording = a.Required("--recording");
-  const std::string tool = a.Required("--tool");
-  const std::optional<std::string> tip_text = a.Get("--tip");
-  const std::optional<std::string> pivot_recording = a.Get("--pivot-recording");
+  ostnav::cli::OptionSet options;
+  DeclareToolPoses(options);
+  options.Value("--tip", "X,Y,Z", "the tip (mm, tool frame)")
+      .Value("--pivot-recording", "P.igs.mha", "or the tip from a pivot calibration of P")
+      .Flag("--json", kJsonHelp);
+  const auto a = ParseSubcommand(
+      "axis --recording F.igs.mha --tool StylusToTracker (--tip X,Y,Z | --pivot-recording P) "
+      "[options]",
+      options, args);
+  if (!a) return 0;
+  const std::string recording = a->Required("--recording");
+  const std::string tool = a->Required("--tool");
+  const std::optional<std::string> tip_text = a->Get("--tip");
+  const std::optional<std::string> pivot_recording = a->Get("--pivot-recording");
   if (tip_text.has_value() == pivot_recording.has_value()) {
     throw UsageError("axis needs exactly one of --tip X,Y,Z and --pivot-recording P.igs.mha");
   }
@@ -460,7 +430,7 @@ int Axis(const std::vector<std::string>& args) {
     tip_source = "--tip";
   } else {
     const ToolPoses pivot_poses =
-        ReadToolPoses(*pivot_recording, tool, a.Get("--reference"), std::nullopt);
+        ReadToolPoses(*pivot_recording, tool, a->Get("--reference"), std::nullopt);
     const ostnav::calibration::PivotResult pivot =
         ostnav::calibration::CalibratePivot(pivot_poses.tool_to_reference);
     if (!pivot.confident()) {
@@ -472,7 +442,7 @@ int Axis(const std::vector<std::string>& args) {
     tip_source = "pivot calibration of " + *pivot_recording;
   }
 
-  const ToolPoses poses = ReadToolPoses(recording, tool, a.Get("--reference"), a.Get("--frames"));
+  const ToolPoses poses = ReadToolPoses(recording, tool, a->Get("--reference"), a->Get("--frames"));
   const ostnav::calibration::AxisResult r =
       ostnav::calibration::CalibrateAxis(poses.tool_to_reference);
   const Eigen::Vector3d axis =
@@ -484,7 +454,7 @@ int Axis(const std::vector<std::string>& args) {
   const std::string tip_frame = poses.tool_frame + "Tip";
   const std::string tip_to_tool_name = tip_frame + "To" + poses.tool_frame;
 
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["recording"] = recording;
     j["tool"] = tool;
@@ -522,18 +492,23 @@ int Axis(const std::vector<std::string>& args) {
 // register-points
 
 int RegisterPoints(const std::vector<std::string>& args) {
-  const Arguments a(args, {"--fixed", "--moving", "--targets", "--fle-mm"}, {"--json"});
-  const std::string fixed_path = a.Required("--fixed");
-  const std::string moving_path = a.Required("--moving");
-  std::optional<double> fle_option;
-  if (const auto text = a.Get("--fle-mm")) {
-    fle_option = ParseNumber("--fle-mm", *text);
-    if (*fle_option < 0) throw UsageError("--fle-mm must not be negative");
-  }
+  ostnav::cli::OptionSet options;
+  options.Required("--fixed", "F.csv", "points in the fixed frame (x,y,z or name,x,y,z rows)")
+      .Required("--moving", "M.csv", "the same points in the moving frame")
+      .Value("--targets", "T.csv", "targets (fixed frame) for the predicted TRE")
+      .Value("--fle-mm", "E", "fiducial localisation error (default: estimated from FRE)")
+      .Flag("--json", kJsonHelp);
+  const auto a =
+      ParseSubcommand("register-points --fixed F.csv --moving M.csv [options]", options, args);
+  if (!a) return 0;
+  const std::string fixed_path = a->Required("--fixed");
+  const std::string moving_path = a->Required("--moving");
+  const std::optional<double> fle_option = a->Number("--fle-mm");
+  if (fle_option && *fle_option < 0) throw UsageError("--fle-mm must not be negative");
   const ostnav::registration::NamedPoints fixed = ostnav::registration::ReadPointCsv(fixed_path);
   const ostnav::registration::NamedPoints moving = ostnav::registration::ReadPointCsv(moving_path);
   std::optional<ostnav::registration::NamedPoints> targets;
-  if (const auto path = a.Get("--targets")) targets = ostnav::registration::ReadPointCsv(*path);
+  if (const auto path = a->Get("--targets")) targets = ostnav::registration::ReadPointCsv(*path);
 
   ostnav::registration::PointPairs pairs;
   std::string pairing;
@@ -571,7 +546,7 @@ int RegisterPoints(const std::vector<std::string>& args) {
     }
   }
 
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["MovingToFixed"] = JsonRowMajor(r.moving_to_fixed);
     j["fre_mm"] = r.fre_mm;
@@ -630,11 +605,18 @@ Rigid3 ReadInitialPose(const std::string& path) {
 }
 
 int RegisterSurface(const std::vector<std::string>& args) {
-  const Arguments a(args, {"--points", "--surface", "--initial"}, {"--json"});
-  const std::string points_path = a.Required("--points");
-  const std::string surface_path = a.Required("--surface");
+  ostnav::cli::OptionSet options;
+  options.Required("--points", "P.csv", "the collected points")
+      .Required("--surface", "S.stl", "the mesh (.stl .obj .ply .vtp .vtk)")
+      .Value("--initial", "T.txt", "16 row-major numbers (default: identity)")
+      .Flag("--json", kJsonHelp);
+  const auto a =
+      ParseSubcommand("register-surface --points P.csv --surface S.stl [options]", options, args);
+  if (!a) return 0;
+  const std::string points_path = a->Required("--points");
+  const std::string surface_path = a->Required("--surface");
   const Rigid3 initial =
-      a.Get("--initial") ? ReadInitialPose(*a.Get("--initial")) : Rigid3::Identity();
+      a->Get("--initial") ? ReadInitialPose(*a->Get("--initial")) : Rigid3::Identity();
   const ostnav::registration::NamedPoints points = ostnav::registration::ReadPointCsv(points_path);
   const ostnav::registration::TriangleMesh mesh =
       ostnav::registration::LoadTriangleMesh(surface_path);
@@ -643,7 +625,7 @@ int RegisterSurface(const std::vector<std::string>& args) {
       ostnav::registration::RegisterPointsToSurface(points.points, tree, initial);
 
   const Summary distances = Summarize(r.distances_mm);
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["PointsToSurface"] = JsonRowMajor(r.points_to_surface);
     j["rms_mm"] = r.rms_mm;
@@ -682,14 +664,7 @@ int RegisterSurface(const std::vector<std::string>& args) {
 
 // "a,b,c" -> {"a", "b", "c"}.
 std::vector<std::string> SplitList(const std::string& option, const std::string& text) {
-  std::vector<std::string> parts(1);
-  for (char c : text) {
-    if (c == ',') {
-      parts.emplace_back();
-    } else {
-      parts.back() += c;
-    }
-  }
+  const std::vector<std::string> parts = ostnav::cli::Split(text, ',');
   for (const std::string& part : parts)
     if (part.empty()) throw UsageError(option + " " + text + ": an empty item in the list");
   return parts;
@@ -711,22 +686,28 @@ std::string KeptText(const std::optional<std::filesystem::path>& kept) {
 
 int Camera(const std::vector<std::string>& args) {
   namespace cal = ostnav::calibration;
-  const Arguments a(args, {"--images", "--board", "--out", "--min-views"}, {"--json", "--fix-k3"});
-  const std::string folder = a.Required("--images");
-  const std::string out = a.Required("--out");
+  ostnav::cli::OptionSet declared;
+  declared.Required("--images", "DIR", "the folder of images")
+      .Required("--board", "BOARD", "chessboard:..., charuco:... or aprilgrid:...")
+      .Required("--out", "FILE.json", "the intrinsics (the previous version kept as FILE.json.N)")
+      .Value("--min-views", "N", "views needed (default 10)")
+      .Flag("--fix-k3", "keep k3 at 0")
+      .Flag("--json", kJsonHelp);
+  const auto a = ParseSubcommand("camera --images DIR --board BOARD --out FILE.json [options]",
+                                 declared, args);
+  if (!a) return 0;
+  const std::string folder = a->Required("--images");
+  const std::string out = a->Required("--out");
   cal::BoardSpec board;
   try {
-    board = cal::ParseBoardSpec(a.Required("--board"));
+    board = cal::ParseBoardSpec(a->Required("--board"));
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
   cal::CameraCalibrationOptions options;
-  options.fix_k3 = a.Flag("--fix-k3");
-  if (const auto text = a.Get("--min-views")) {
-    const double n = ParseNumber("--min-views", *text);
-    if (n < 3 || n != std::floor(n)) throw UsageError("--min-views must be a whole number >= 3");
-    options.min_views = static_cast<int>(n);
-  }
+  options.fix_k3 = a->Flag("--fix-k3");
+  if (const auto n = a->Integer("--min-views", 3, 1000000))
+    options.min_views = static_cast<int>(*n);
 
   const std::vector<std::filesystem::path> files = cal::ImageFilesIn(folder);
   if (files.empty()) throw RefusedInput("camera: " + folder + " holds no image files");
@@ -772,7 +753,7 @@ int Camera(const std::vector<std::string>& args) {
 
   const cal::CameraCalibrationResult r = cal::CalibrateCamera(views, width, height, options);
   const std::optional<std::filesystem::path> kept = cal::SaveIntrinsics(out, r);
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["images"] = folder;
     j["board"] = cal::ToString(board);
@@ -783,6 +764,7 @@ int Camera(const std::vector<std::string>& args) {
     j["distortion"] = r.camera.distortion;
     j["rms_px"] = r.rms_px;
     j["per_image_px"] = r.per_image_px;
+    j["principal_point_sd_px"] = {r.principal_point_sd_px.x(), r.principal_point_sd_px.y()};
     j["used_images"] = r.view_names;
     j["width"] = width;
     j["height"] = height;
@@ -800,6 +782,8 @@ int Camera(const std::vector<std::string>& args) {
     Row("image size (px)", std::to_string(width) + " x " + std::to_string(height));
     Row("fx, fy (px)", Fixed(r.camera.fx) + "  " + Fixed(r.camera.fy));
     Row("cx, cy (px)", Fixed(r.camera.cx) + "  " + Fixed(r.camera.cy));
+    Row("cx, cy standard errors (px)",
+        Fixed(r.principal_point_sd_px.x()) + "  " + Fixed(r.principal_point_sd_px.y()));
     std::string distortion;
     for (double k : r.camera.distortion) {
       distortion += distortion.empty() ? "" : "  ";
@@ -818,19 +802,29 @@ int Camera(const std::vector<std::string>& args) {
 
 int Rig(const std::vector<std::string>& args) {
   namespace cal = ostnav::calibration;
-  const Arguments a(args,
-                    {"--images", "--intrinsics", "--layout", "--out", "--cameras", "--rig-frame"},
-                    {"--json"});
-  const std::vector<std::string> folders = SplitList("--images", a.Required("--images"));
+  ostnav::cli::OptionSet options;
+  options.Required("--images", "DIR_A,DIR_B[,...]", "a folder of images per camera")
+      .Required("--intrinsics", "A.json,B.json[,...]", "each camera's intrinsics")
+      .Required("--layout", "L.json", "the tag body's layout")
+      .Required("--out", "RIG.json", "the static transforms CamToRig")
+      .Value("--cameras", "CamA,CamB,...", "the cameras' names (default CamA, CamB, ...)")
+      .Value("--rig-frame", "Rig", "the rig frame's name (default Rig)")
+      .Flag("--json", kJsonHelp);
+  const auto a = ParseSubcommand(
+      "rig --images DIR_A,DIR_B --intrinsics A.json,B.json --layout L.json --out RIG.json "
+      "[options]",
+      options, args);
+  if (!a) return 0;
+  const std::vector<std::string> folders = SplitList("--images", a->Required("--images"));
   const std::vector<std::string> intrinsic_files =
-      SplitList("--intrinsics", a.Required("--intrinsics"));
+      SplitList("--intrinsics", a->Required("--intrinsics"));
   if (folders.size() != intrinsic_files.size())
     throw UsageError("--images names " + std::to_string(folders.size()) +
                      " folders but --intrinsics " + std::to_string(intrinsic_files.size()) +
                      " files");
   if (folders.size() < 2) throw UsageError("rig needs the images of at least two cameras");
   std::vector<std::string> names;
-  if (const auto text = a.Get("--cameras")) {
+  if (const auto text = a->Get("--cameras")) {
     names = SplitList("--cameras", *text);
     if (names.size() != folders.size())
       throw UsageError("--cameras names " + std::to_string(names.size()) + " cameras, --images " +
@@ -839,8 +833,8 @@ int Rig(const std::vector<std::string>& args) {
     for (std::size_t c = 0; c < folders.size(); ++c)
       names.push_back(std::string("Cam") + static_cast<char>('A' + c));
   }
-  const std::string rig_frame = a.Get("--rig-frame").value_or("Rig");
-  const std::string out = a.Required("--out");
+  const std::string rig_frame = a->Get("--rig-frame").value_or("Rig");
+  const std::string out = a->Required("--out");
   std::vector<ostnav::TransformName> camera_to_rig_names;
   for (const std::string& name : names) {
     try {
@@ -849,7 +843,7 @@ int Rig(const std::vector<std::string>& args) {
       throw UsageError("--cameras / --rig-frame: " + std::string(e.what()));
     }
   }
-  const ostnav::TagLayout layout = ostnav::LoadTagLayout(a.Required("--layout"));
+  const ostnav::TagLayout layout = ostnav::LoadTagLayout(a->Required("--layout"));
   std::vector<cal::PinholeCamera> cameras;
   for (const std::string& file : intrinsic_files) cameras.push_back(cal::LoadIntrinsics(file));
 
@@ -886,7 +880,7 @@ int Rig(const std::vector<std::string>& args) {
     repository.SetStatic(camera_to_rig_names[c].ToString(), r.cameras[c].camera_to_rig);
   repository.SaveStatic(out, "ostnav-calibrate rig: " + std::to_string(frame_of_name.size()) +
                                  " frames of " + layout.body + ", rig frame = " + names[0]);
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["layout_body"] = layout.body;
     j["frames"] = frame_of_name.size();
@@ -931,10 +925,20 @@ int Rig(const std::vector<std::string>& args) {
 
 int HandEye(const std::vector<std::string>& args) {
   namespace cal = ostnav::calibration;
-  const Arguments a(args, {"--recording", "--tracker", "--camera", "--out"}, {"--json"});
-  const std::string recording = a.Required("--recording");
-  const std::string tracker = a.Required("--tracker");
-  const std::string camera = a.Required("--camera");
+  ostnav::cli::OptionSet options;
+  options.Required("--recording", "F.igs.mha", "the tracking recording")
+      .Required("--tracker", "ReferenceToTracker", "the marker body's transform")
+      .Required("--camera", "ReferenceTagsToCamA", "the tag body's transform")
+      .Value("--out", "CamAToTracker.json", "where to save (default: named after the result)")
+      .Flag("--json", kJsonHelp);
+  const auto a = ParseSubcommand(
+      "hand-eye --recording F.igs.mha --tracker ReferenceToTracker --camera ReferenceTagsToCamA "
+      "[options]",
+      options, args);
+  if (!a) return 0;
+  const std::string recording = a->Required("--recording");
+  const std::string tracker = a->Required("--tracker");
+  const std::string camera = a->Required("--camera");
   ostnav::TransformName tracker_name("A", "B"), camera_name("A", "B");
   try {
     tracker_name = ostnav::TransformName::Parse(tracker);
@@ -945,7 +949,7 @@ int HandEye(const std::vector<std::string>& args) {
   // MarkersToTracker_i * TagsToMarkers = CameraToTracker * TagsToCamera_i.
   const ostnav::TransformName camera_to_tracker_name(camera_name.to(), tracker_name.to());
   const ostnav::TransformName tags_to_markers_name(camera_name.from(), tracker_name.from());
-  const std::string out = a.Get("--out").value_or(camera_to_tracker_name.ToString() + ".json");
+  const std::string out = a->Get("--out").value_or(camera_to_tracker_name.ToString() + ".json");
 
   const ostnav::Sequence sequence = ostnav::ReadSequenceFile(recording);
   std::vector<cal::HandEyePose> poses;
@@ -972,7 +976,7 @@ int HandEye(const std::vector<std::string>& args) {
       out, "ostnav-calibrate hand-eye: " + std::to_string(poses.size()) + " poses of " + recording);
   const Summary rotation = Summarize(r.rotation_residual_deg);
   const Summary translation = Summarize(r.translation_residual_mm);
-  if (a.Flag("--json")) {
+  if (a->Flag("--json")) {
     Json j;
     j["recording"] = recording;
     j["poses"] = poses.size();

@@ -12,6 +12,7 @@
 #include "core/config_reader.h"
 #include "core/device_set_config.h"
 #include "core/logging.h"
+#include "tools/cli/options.h"
 
 namespace {
 
@@ -160,13 +161,20 @@ void PrintSummary(const DeviceSetConfig& config) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
-    std::cout << kUsage;
-    return 0;
-  }
-  if (args.size() != 2 || args[0] != "check") {
-    std::cerr << kUsage;
+  std::vector<std::string> args;
+  try {
+    const ostnav::cli::ParsedOptions parsed =
+        ostnav::cli::OptionSet()
+            .Positionals("check FILE", 2, 2)
+            .Parse(std::vector<std::string>(argv + 1, argv + argc));
+    if (parsed.help()) {
+      std::cout << kUsage;
+      return 0;
+    }
+    args = parsed.positionals();
+    if (args[0] != "check") throw ostnav::cli::UsageError("unknown command '" + args[0] + "'");
+  } catch (const ostnav::cli::UsageError& e) {
+    std::cerr << "ostnav-config: " << e.what() << "\n" << kUsage;
     return 2;
   }
   // The summary lists the warnings itself; the log would repeat them on stderr.

@@ -10,6 +10,7 @@
 #include "core/clock.h"
 #include "core/logging.h"
 #include "igtl/transform_client.h"
+#include "tools/cli/options.h"
 
 #include <unistd.h>
 
@@ -21,10 +22,12 @@
 #include <map>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
 using namespace ostnav;
+namespace cli = ostnav::cli;
 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) {
@@ -40,44 +43,36 @@ struct Arguments {
   std::string label;
 };
 
-[[noreturn]] void Usage(const std::string& why) {
-  std::fprintf(stderr,
-               "ostnav-demo-status: %s\nusage: ostnav-demo-status [--host H] [--port P] "
-               "[--seconds S] [--label TEXT]\n",
-               why.c_str());
-  std::exit(2);
+constexpr const char* kUsage =
+    "usage: ostnav-demo-status [--host H] [--port P] [--seconds S] [--label TEXT]\n";
+
+cli::OptionSet DeclaredOptions() {
+  cli::OptionSet options;
+  options.Value("--host", "H", "server address (default 127.0.0.1)")
+      .Value("--port", "P", "server port (default 18944)")
+      .Value("--seconds", "S", "stop after S seconds (default 0: at SIGINT or SIGTERM)")
+      .Value("--label", "TEXT", "printed at the start of the line");
+  return options;
 }
 
+// Exits 0 after --help, 2 (with the usage) on a mistake.
 Arguments Parse(int argc, char** argv) {
   Arguments a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string option = argv[i];
-    if (i + 1 >= argc) Usage(option + " needs a value");
-    const std::string value = argv[++i];
-    try {
-      if (option == "--host") {
-        a.host = value;
-      } else if (option == "--port") {
-        a.port = std::stoi(value);
-      } else if (option == "--seconds") {
-        a.seconds = std::stod(value);
-      } else if (option == "--label") {
-        a.label = value;
-      } else {
-        std::string why = "unknown option ";
-        why += option;
-        Usage(why);
-      }
-    } catch (const std::exception&) {
-      std::string why = option;
-      why += " needs a number, got '";
-      why += value;
-      why += "'";
-      Usage(why);
+  try {
+    const cli::ParsedOptions parsed = DeclaredOptions().Parse(cli::Arguments(argc, argv));
+    if (parsed.help()) {
+      std::printf("%s%s", kUsage, DeclaredOptions().Help().c_str());
+      std::exit(0);
     }
+    a.host = parsed.Get("--host", a.host);
+    a.port = static_cast<int>(parsed.Integer("--port", a.port, 1, 65535));
+    a.seconds = parsed.Number("--seconds", a.seconds);
+    if (a.seconds < 0) throw cli::UsageError("--seconds must not be negative");
+    a.label = parsed.Get("--label", a.label);
+  } catch (const cli::UsageError& e) {
+    std::fprintf(stderr, "ostnav-demo-status: %s\n%s", e.what(), kUsage);
+    std::exit(2);
   }
-  if (a.port <= 0 || a.port > 65535) Usage("--port must be from 1 to 65535");
-  if (a.seconds < 0) Usage("--seconds must not be negative");
   return a;
 }
 

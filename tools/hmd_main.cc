@@ -12,6 +12,7 @@
 #include "core/logging.h"
 #include "hmd_client/hmd_app.h"
 #include "hmd_client/virtual_display.h"
+#include "tools/cli/options.h"
 
 #include <csignal>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -28,75 +30,60 @@ void RequestStop(int) {
   stop_requested = true;
 }
 
-int Usage(const std::string& problem) {
-  std::cerr << "ostnav-hmd: " << problem << "\n"
-            << "usage: ostnav-hmd --config SCENE.json [--host H] [--port P] [--offscreen]\n"
-            << "                  [--snapshot DIR] [--frames N] [--log-level debug|info|warning]\n";
-  return 2;
+constexpr const char* kUsage =
+    "usage: ostnav-hmd --config SCENE.json [--host H] [--port P] [--offscreen]\n"
+    "                  [--snapshot DIR] [--frames N] [--log-level debug|info|warning]\n";
+
+ostnav::cli::OptionSet DeclaredOptions() {
+  ostnav::cli::OptionSet options;
+  options.Required("--config", "SCENE.json", "the scene")
+      .Value("--host", "H", "the server (default: the scene's)")
+      .Value("--port", "P", "the server's port (default: the scene's)")
+      .Flag("--offscreen", "render into a hidden window (under Xvfb when there is no display)")
+      .Value("--snapshot", "DIR",
+             "write DIR/left.png, right.png, side_by_side.png of the last frame")
+      .Value("--frames", "N", "stop after N frames")
+      .Value("--log-level", "L", "debug, info or warning");
+  return options;
 }
 
-bool ParseInt(const std::string& text, int low, int high, int* value) {
-  try {
-    std::size_t used = 0;
-    const long parsed = std::stol(text, &used);
-    if (used != text.size() || parsed < low || parsed > high) return false;
-    *value = static_cast<int>(parsed);
-    return true;
-  } catch (const std::exception&) {
-    return false;
-  }
+int Usage(const std::string& problem) {
+  std::cerr << "ostnav-hmd: " << problem << "\n" << kUsage;
+  return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace ostnav;
+  namespace cli = ostnav::cli;
   std::string config_path;
   std::optional<std::string> host;
   std::optional<int> port;
   hmd::HmdAppOptions options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const auto value = [&](const char* name) -> std::optional<std::string> {
-      if (i + 1 >= argc) return std::nullopt;
-      (void)name;
-      return std::string(argv[++i]);
-    };
-    if (arg == "--offscreen") {
-      options.offscreen = true;
-    } else if (arg == "--config" || arg == "--host" || arg == "--port" || arg == "--snapshot" ||
-               arg == "--frames" || arg == "--log-level") {
-      const std::optional<std::string> v = value(arg.c_str());
-      if (!v) return Usage(arg + " needs a value");
-      if (arg == "--config") config_path = *v;
-      if (arg == "--host") host = *v;
-      if (arg == "--snapshot") options.snapshot = *v;
-      if (arg == "--port") {
-        int p = 0;
-        if (!ParseInt(*v, 1, 65535, &p)) return Usage("--port must be 1 to 65535, not " + *v);
-        port = p;
-      }
-      if (arg == "--frames") {
-        int n = 0;
-        if (!ParseInt(*v, 1, 100000000, &n))
-          return Usage("--frames must be a positive count, not " + *v);
-        options.frames = n;
-      }
-      if (arg == "--log-level") {
-        try {
-          SetLogLevel(LogLevelFromString(*v));
-        } catch (const std::invalid_argument&) {
-          return Usage("unknown log level " + *v);
-        }
-      }
-    } else if (arg == "--help" || arg == "-h") {
-      Usage("help");
+  try {
+    const cli::ParsedOptions parsed = DeclaredOptions().Parse(cli::Arguments(argc, argv));
+    if (parsed.help()) {
+      std::cout << kUsage << DeclaredOptions().Help();
       return 0;
-    } else {
-      return Usage("unknown argument " + arg);
     }
+    config_path = parsed.Required("--config");
+    host = parsed.Get("--host");
+    if (const auto p = parsed.Integer("--port", 1, 65535)) port = static_cast<int>(*p);
+    options.offscreen = parsed.Flag("--offscreen");
+    if (const auto dir = parsed.Get("--snapshot")) options.snapshot = *dir;
+    if (const auto n = parsed.Integer("--frames", 1, 100000000))
+      options.frames = static_cast<int>(*n);
+    if (const auto level = parsed.Get("--log-level")) {
+      try {
+        SetLogLevel(LogLevelFromString(*level));
+      } catch (const std::invalid_argument&) {
+        return Usage("unknown log level " + *level);
+      }
+    }
+  } catch (const cli::UsageError& e) {
+    return Usage(e.what());
   }
-  if (config_path.empty()) return Usage("--config is required");
   std::signal(SIGINT, RequestStop);
   std::signal(SIGTERM, RequestStop);
   try {

@@ -6,6 +6,7 @@
 #include "core/clock.h"
 #include "core/logging.h"
 #include "igtl/transform_client.h"
+#include "tools/cli/options.h"
 
 #include <Eigen/Geometry>
 
@@ -17,10 +18,12 @@
 #include <map>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
 using namespace ostnav;
+namespace cli = ostnav::cli;
 
 constexpr const char* kUsage = R"(usage: ostnav-listen [--host H] [--port P] [--seconds S] [--v2]
 
@@ -28,15 +31,24 @@ Connects to an OpenIGTLink server and prints, once per second, each transform re
 name, status, rate (Hz) and latest value (translation in mm, rotation as the quaternion
 w x y z). Reconnects if the server goes away.
 
-  --host H     server address (default 127.0.0.1)
-  --port P     server port (default 18944)
-  --seconds S  stop after S seconds (default: run until Ctrl-C)
-  --v2         send a header-version-2 message first, so the server sends version 2 with each
-               transform's status (without it a PLUS-style server sends only valid transforms)
-  --help       print this help
-
-Exit codes: 0 connected at least once, 1 never connected, 2 wrong command line.
 )";
+constexpr const char* kExitCodes =
+    "\nExit codes: 0 connected at least once, 1 never connected, 2 wrong command line.\n";
+
+cli::OptionSet DeclaredOptions() {
+  cli::OptionSet options;
+  options.Value("--host", "H", "server address (default 127.0.0.1)")
+      .Value("--port", "P", "server port (default 18944)")
+      .Value("--seconds", "S", "stop after S seconds (default: run until Ctrl-C)")
+      .Flag("--v2",
+            "send a header-version-2 message first, so the server sends version 2 with each\n"
+            "transform's status (without it a PLUS-style server sends only valid transforms)");
+  return options;
+}
+
+std::string Usage() {
+  return DeclaredOptions().Usage(kUsage, kExitCodes);
+}
 
 // A pose older than this prints as MISSING: a stale pose is never shown as valid.
 constexpr double kStaleAfterS = 1.0;
@@ -56,40 +68,22 @@ struct Arguments {
 // Parses the command line; exits with 2 (and the usage) on a mistake.
 Arguments Parse(int argc, char** argv) {
   Arguments args;
-  auto fail = [](const std::string& why) {
-    std::fprintf(stderr, "ostnav-listen: %s\n%s", why.c_str(), kUsage);
-    std::exit(2);
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) fail(arg + " needs a value");
-      return argv[++i];
-    };
-    try {
-      if (arg == "--help") {
-        std::fputs(kUsage, stdout);
-        std::exit(0);
-      } else if (arg == "--host") {
-        args.host = value();
-      } else if (arg == "--port") {
-        const std::string text = value();
-        std::size_t used = 0;
-        args.port = std::stoi(text, &used);
-        if (used != text.size() || args.port < 1 || args.port > 65535) fail("bad port " + text);
-      } else if (arg == "--seconds") {
-        const std::string text = value();
-        std::size_t used = 0;
-        args.seconds = std::stod(text, &used);
-        if (used != text.size() || !(args.seconds > 0)) fail("bad --seconds " + text);
-      } else if (arg == "--v2") {
-        args.v2 = true;
-      } else {
-        fail("unknown argument " + arg);
-      }
-    } catch (const std::logic_error&) {  // stoi/stod on text that is not a number
-      fail("bad value for " + arg);
+  try {
+    const cli::ParsedOptions parsed = DeclaredOptions().Parse(cli::Arguments(argc, argv));
+    if (parsed.help()) {
+      std::fputs(Usage().c_str(), stdout);
+      std::exit(0);
     }
+    args.host = parsed.Get("--host", args.host);
+    args.port = static_cast<int>(parsed.Integer("--port", args.port, 1, 65535));
+    args.seconds = parsed.Number("--seconds", args.seconds);
+    if (parsed.Has("--seconds") && !(args.seconds > 0)) {
+      throw cli::UsageError("--seconds must be positive");
+    }
+    args.v2 = parsed.Flag("--v2");
+  } catch (const cli::UsageError& e) {
+    std::fprintf(stderr, "ostnav-listen: %s\n%s", e.what(), Usage().c_str());
+    std::exit(2);
   }
   return args;
 }

@@ -6,6 +6,7 @@
 #include "core/logging.h"
 #include "server/devices/ndi/ndi_tracker.h"
 #include "server/devices/ndi/usb_discovery.h"
+#include "tools/cli/options.h"
 
 #include <csignal>
 #include <cstdio>
@@ -13,10 +14,12 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
 
 using namespace ostnav;
+namespace cli = ostnav::cli;
 
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) {
@@ -127,27 +130,28 @@ int main(int argc, char** argv) {
   if (command == "--help" || command == "-h") return Usage(0);
   std::string config, device;
   double seconds = 1e9;
-  for (int i = 2; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (i + 1 >= argc) return Usage(2);
-    if (arg == "--config") {
-      config = argv[++i];
-    } else if (arg == "--device") {
-      device = argv[++i];
-    } else if (arg == "--seconds") {
-      try {
-        seconds = std::stod(argv[++i]);
-      } catch (const std::exception&) {
-        return Usage(2);
-      }
-    } else {
-      return Usage(2);
+  try {
+    cli::OptionSet options;
+    options.Value("--config", "FILE", "the device-set config")
+        .Value("--device", "NAME", "its NDI device (default: the first)")
+        .Value("--seconds", "N", "stop after N seconds");
+    const cli::ParsedOptions parsed =
+        options.Parse(std::vector<std::string>(argv + 2, argv + argc));
+    if (parsed.help()) return Usage(0);
+    config = parsed.Get("--config", "");
+    device = parsed.Get("--device", "");
+    seconds = parsed.Number("--seconds", seconds);
+    if (command == "track" && config.empty()) throw cli::UsageError("track needs --config FILE");
+    if (command != "track" && command != "list-usb") {
+      throw cli::UsageError("unknown command '" + command + "'");
     }
+  } catch (const cli::UsageError& e) {
+    std::fprintf(stderr, "ostnav-ndi: %s\n", e.what());
+    return Usage(2);
   }
   try {
     if (command == "list-usb") return ListUsb(config);
-    if (command == "track" && !config.empty()) return Track(config, device, seconds);
-    return Usage(2);
+    return Track(config, device, seconds);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ostnav-ndi: %s\n", e.what());
     return 1;

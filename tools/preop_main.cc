@@ -19,6 +19,7 @@
 #include "preop/surgical_plan.h"
 #include "preop/volume_file.h"
 #include "registration/triangle_mesh.h"
+#include "tools/cli/options.h"
 
 #include <nlohmann/json.hpp>
 
@@ -29,7 +30,6 @@
 #include <iostream>
 #include <map>
 #include <optional>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -77,95 +77,19 @@ exit codes: 0 success; 2 refused input, the reason on stderr; 1 other errors (ba
 a file that cannot be written).
 )";
 
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// --name value (repeatable where allowed), --flag, and bare positional values.
-class Arguments {
- public:
-  Arguments(const std::vector<std::string>& args, const std::set<std::string>& values,
-            const std::set<std::string>& flags, const std::set<std::string>& repeatable = {}) {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& name = args[i];
-      if (name.rfind("--", 0) != 0) {
-        positional_.push_back(name);
-      } else if (values.count(name) != 0) {
-        if (i + 1 >= args.size()) throw UsageError(name + " needs a value");
-        if (values_.count(name) != 0 && repeatable.count(name) == 0) {
-          throw UsageError(name + " is given twice");
-        }
-        values_[name].push_back(args[++i]);
-      } else if (flags.count(name) != 0) {
-        flags_.insert(name);
-      } else {
-        throw UsageError("unknown option '" + name + "'");
-      }
-    }
-  }
-  std::optional<std::string> Get(const std::string& name) const {
-    const auto it = values_.find(name);
-    if (it == values_.end()) return std::nullopt;
-    return it->second.front();
-  }
-  std::vector<std::string> All(const std::string& name) const {
-    const auto it = values_.find(name);
-    return it == values_.end() ? std::vector<std::string>{} : it->second;
-  }
-  std::string Required(const std::string& name) const {
-    const std::optional<std::string> value = Get(name);
-    if (!value) throw UsageError(name + " is required");
-    return *value;
-  }
-  bool Flag(const std::string& name) const { return flags_.count(name) != 0; }
-  const std::vector<std::string>& positional() const { return positional_; }
-
- private:
-  std::map<std::string, std::vector<std::string>> values_;
-  std::set<std::string> flags_;
-  std::vector<std::string> positional_;
-};
-
-double ParseNumber(const std::string& what, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || !std::isfinite(value)) {
-    throw UsageError(what + ": '" + text + "' is not a finite number");
-  }
-  return value;
-}
+using ostnav::cli::ParseNumber;
+using ostnav::cli::Split;
+using ostnav::cli::UsageError;
+// A subcommand's options (tools/cli/options.h).
+using Arguments = ostnav::cli::ParsedOptions;
 
 int ParseCount(const std::string& what, const std::string& text, int low, int high) {
-  const double value = ParseNumber(what, text);
-  if (value != std::floor(value) || value < low || value > high) {
-    throw UsageError(what + ": '" + text + "' is not a whole number from " + std::to_string(low) +
-                     " to " + std::to_string(high));
-  }
-  return static_cast<int>(value);
-}
-
-std::vector<std::string> Split(const std::string& text, char separator) {
-  std::vector<std::string> parts(1);
-  for (char c : text) {
-    if (c == separator) {
-      parts.emplace_back();
-    } else {
-      parts.back() += c;
-    }
-  }
-  return parts;
+  return static_cast<int>(ostnav::cli::ParseInteger(what, text, low, high));
 }
 
 Eigen::Vector3d ParsePoint(const std::string& what, const std::string& text) {
-  const std::vector<std::string> parts = Split(text, ',');
-  if (parts.size() != 3) throw UsageError(what + " needs X,Y,Z (mm), got '" + text + "'");
-  return {ParseNumber(what, parts[0]), ParseNumber(what, parts[1]), ParseNumber(what, parts[2])};
+  const std::vector<double> xyz = ostnav::cli::ParseNumbers(what, text, 3);
+  return {xyz[0], xyz[1], xyz[2]};
 }
 
 Json JsonPoint(const Eigen::Vector3d& p) {
@@ -262,7 +186,7 @@ int Segment(const Arguments& args) {
   const float high =
       bounds.size() == 2 ? static_cast<float>(ParseNumber("--threshold", bounds[1])) : 1e30f;
   if (high < low) throw UsageError("--threshold: HIGH is below LOW");
-  const int label = ParseCount("--label", args.Get("--label").value_or("1"), 1, 255);
+  const int label = static_cast<int>(args.Integer("--label", 1, 1, 255));
   std::vector<Eigen::Vector3d> seeds;
   for (const std::string& seed : args.All("--seed")) seeds.push_back(ParsePoint("--seed", seed));
   const fs::path out = args.Required("--out");
@@ -334,7 +258,7 @@ int Surface(const Arguments& args) {
   ostnav::registration::TriangleMesh mesh;
   if (args.Get("--labels")) {
     if (args.Get("--ct") || args.Get("--iso")) throw UsageError("give --labels or --ct, not both");
-    const int label = ParseCount("--label", args.Get("--label").value_or("1"), 1, 255);
+    const int label = static_cast<int>(args.Integer("--label", 1, 1, 255));
     Progress("reading " + *args.Get("--labels"));
     const preop::LabelMap labels = preop::ReadLabelMap(*args.Get("--labels"));
     if (labels.Count(static_cast<std::uint8_t>(label)) == 0) {
@@ -499,7 +423,7 @@ int Plan(const Arguments& args) {
 }
 
 int Measure(const Arguments& args) {
-  const std::vector<std::string>& texts = args.positional();
+  const std::vector<std::string>& texts = args.positionals();
   if (texts.size() != 2 && texts.size() != 3) throw UsageError("measure takes 2 or 3 points");
   std::vector<Eigen::Vector3d> points;
   for (const std::string& text : texts) points.push_back(ParsePoint("measure", text));
@@ -612,35 +536,71 @@ int MakeAccuracyBlock(const Arguments& args) {
 
 struct Command {
   int (*run)(const Arguments&);
-  std::set<std::string> values;
-  std::set<std::string> flags;
-  std::set<std::string> repeatable;
+  ostnav::cli::OptionSet options;
 };
 
+constexpr const char* kJsonHelp = "one JSON object on stdout instead of text";
+
 const std::map<std::string, Command>& Commands() {
+  using ostnav::cli::OptionSet;
   static const std::map<std::string, Command> commands = {
-      {"info", {Info, {"--ct"}, {"--json"}, {}}},
+      {"info", {Info, OptionSet().Required("--ct", "PATH", "the CT").Flag("--json", kJsonHelp)}},
       {"segment",
-       {Segment,
-        {"--ct", "--threshold", "--seed", "--label", "--min-voxels", "--out"},
-        {"--fill-holes", "--largest", "--json"},
-        {"--seed"}}},
+       {Segment, OptionSet()
+                     .Required("--ct", "PATH", "the CT")
+                     .Required("--threshold", "LOW[:HIGH]", "the HU window")
+                     .Repeated("--seed", "X,Y,Z", "grow from this point (LPS mm)")
+                     .Value("--label", "N", "the label of the voxels (default 1)")
+                     .Flag("--fill-holes", "fill the holes")
+                     .Flag("--largest", "keep only the largest piece")
+                     .Value("--min-voxels", "N", "drop pieces under N voxels")
+                     .Required("--out", "label.mha", "the label map")
+                     .Flag("--json", kJsonHelp)}},
       {"surface",
-       {Surface,
-        {"--labels", "--label", "--ct", "--iso", "--out", "--decimate", "--triangles", "--smooth",
-         "--pass-band", "--blur-mm"},
-        {"--json"},
-        {}}},
-      {"fiducials", {Fiducials, {"--ct", "--threshold", "--min-count", "--out"}, {"--json"}, {}}},
+       {Surface, OptionSet()
+                     .Value("--labels", "label.mha", "the label map")
+                     .Value("--label", "N", "its label (default 1)")
+                     .Value("--ct", "PATH", "or the CT")
+                     .Value("--iso", "HU", "at this HU")
+                     .Required("--out", "model.stl", "the surface")
+                     .Value("--decimate", "FRACTION", "keep this fraction of the triangles")
+                     .Value("--triangles", "N", "or this many triangles")
+                     .Value("--smooth", "N", "windowed-sinc iterations (default 20)")
+                     .Value("--pass-band", "B", "their pass band (default 0.1)")
+                     .Value("--blur-mm", "S", "blur the labels first")
+                     .Flag("--json", kJsonHelp)}},
+      {"fiducials",
+       {Fiducials, OptionSet()
+                       .Required("--ct", "PATH", "the CT")
+                       .Value("--threshold", "HU", "bright markers above (default 2000)")
+                       .Value("--min-count", "N", "markers needed")
+                       .Value("--out", "F.csv", "name,x,y,z rows")
+                       .Flag("--json", kJsonHelp)}},
       {"plan",
-       {Plan,
-        {"--out", "--image", "--trajectory", "--target", "--show"},
-        {"--json"},
-        {"--trajectory", "--target"}}},
-      {"measure", {Measure, {}, {"--json"}, {}}},
-      {"make-phantom", {MakePhantom, {"--out", "--seed", "--screws", "--noise"}, {"--json"}, {}}},
+       {Plan, OptionSet()
+                  .Value("--out", "plan.json", "the plan to write")
+                  .Value("--image", "CT", "the image the plan is in")
+                  .Repeated("--trajectory", "NAME:X,Y,Z:X,Y,Z:DIAMETER", "entry to target")
+                  .Repeated("--target", "NAME:X,Y,Z", "a target point")
+                  .Value("--show", "plan.json", "print a plan")
+                  .Flag("--json", kJsonHelp)}},
+      {"measure",
+       {Measure,
+        OptionSet().Positionals("X,Y,Z X,Y,Z [X,Y,Z]", 0, 1000).Flag("--json", kJsonHelp)}},
+      {"make-phantom",
+       {MakePhantom, OptionSet()
+                         .Required("--out", "DIR", "the folder")
+                         .Value("--seed", "N", "the seed")
+                         .Value("--screws", "N", "1 to 8 screws")
+                         .Value("--noise", "HU", "the CT noise")
+                         .Flag("--json", kJsonHelp)}},
       {"make-accuracy-block",
-       {MakeAccuracyBlock, {"--out", "--seed", "--voxel-mm", "--triangles"}, {"--json"}, {}}},
+       {MakeAccuracyBlock, OptionSet()
+                               .Required("--out", "DIR", "the folder")
+                               .Value("--seed", "N", "the design seed")
+                               .Value("--voxel-mm", "V", "voxel size (default 0.4)")
+                               .Value("--triangles", "N", "decimate to N triangles")
+                               .Flag("--json", kJsonHelp)}},
   };
   return commands;
 }
@@ -660,12 +620,7 @@ int main(int argc, char** argv) {
   try {
     const auto command = Commands().find(args[0]);
     if (command == Commands().end()) throw UsageError("unknown subcommand '" + args[0] + "'");
-    const Arguments arguments({args.begin() + 1, args.end()}, command->second.values,
-                              command->second.flags, command->second.repeatable);
-    if (!arguments.positional().empty() && args[0] != "measure") {
-      throw UsageError("unexpected argument '" + arguments.positional().front() + "'");
-    }
-    return command->second.run(arguments);
+    return command->second.run(command->second.options.Parse({args.begin() + 1, args.end()}));
   } catch (const UsageError& e) {
     std::cerr << "ostnav-preop: " << e.what() << "\n\n" << kUsage;
     return 1;

@@ -9,12 +9,14 @@
 #include "core/pose_status.h"
 #include "core/sequence_file.h"
 #include "core/sequence_recovery.h"
+#include "tools/cli/options.h"
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -134,21 +136,22 @@ void PrintJson(const std::string& path, const ostnav::Sequence& sequence, const 
   std::cout << j.dump(2) << "\n";
 }
 
+// Parses a command's options; nullopt after printing the usage for --help.
+std::optional<ostnav::cli::ParsedOptions> ParseCommand(const ostnav::cli::OptionSet& options,
+                                                       const std::vector<std::string>& args) {
+  ostnav::cli::ParsedOptions parsed = options.Parse(args);
+  if (!parsed.help()) return parsed;
+  std::cout << kUsage;
+  return std::nullopt;
+}
+
 int Info(const std::vector<std::string>& args) {
-  std::string path;
-  bool json = false;
-  for (const std::string& arg : args) {
-    if (arg == "--json") {
-      json = true;
-    } else if (!arg.empty() && arg[0] == '-') {
-      return UsageError("unknown option " + arg);
-    } else if (path.empty()) {
-      path = arg;
-    } else {
-      return UsageError("info takes one FILE");
-    }
-  }
-  if (path.empty()) return UsageError("info needs a FILE");
+  ostnav::cli::OptionSet options;
+  options.Positionals("FILE", 1, 1).Flag("--json", "print one JSON object");
+  const auto parsed = ParseCommand(options, args);
+  if (!parsed) return 0;
+  const std::string path = parsed->positionals().front();
+  const bool json = parsed->Flag("--json");
   const ostnav::Sequence sequence = ostnav::ReadSequenceFile(path);
   const Summary summary = Summarize(sequence);
   if (json) {
@@ -160,20 +163,16 @@ int Info(const std::vector<std::string>& args) {
 }
 
 int Convert(const std::vector<std::string>& args) {
-  std::vector<std::string> paths;
-  bool compress = false;
-  for (const std::string& arg : args) {
-    if (arg == "--compress") {
-      compress = true;
-    } else if (arg == "--no-compress") {
-      compress = false;
-    } else if (!arg.empty() && arg[0] == '-') {
-      return UsageError("unknown option " + arg);
-    } else {
-      paths.push_back(arg);
-    }
-  }
-  if (paths.size() != 2) return UsageError("convert needs IN and OUT");
+  ostnav::cli::OptionSet declared;
+  declared.Positionals("IN OUT", 2, 2)
+      .Flag("--compress", "compress the pixel block")
+      .Flag("--no-compress", "write the pixel block raw (the default)");
+  const auto parsed = ParseCommand(declared, args);
+  if (!parsed) return 0;
+  if (parsed->Flag("--compress") && parsed->Flag("--no-compress"))
+    return UsageError("give --compress or --no-compress, not both");
+  const bool compress = parsed->Flag("--compress");
+  const std::vector<std::string>& paths = parsed->positionals();
   const ostnav::Sequence sequence = ostnav::ReadSequenceFile(paths[0]);
   ostnav::SequenceWriteOptions options;
   options.compress = compress;
@@ -184,25 +183,29 @@ int Convert(const std::vector<std::string>& args) {
 }
 
 int Recover(const std::vector<std::string>& args) {
-  if (args.size() != 2) return UsageError("recover needs IN and OUT");
+  ostnav::cli::OptionSet options;
+  options.Positionals("IN OUT", 2, 2);
+  const auto parsed = ParseCommand(options, args);
+  if (!parsed) return 0;
+  const std::vector<std::string>& paths = parsed->positionals();
   std::error_code same_error;
-  if (args[0] == args[1] || std::filesystem::equivalent(args[0], args[1], same_error)) {
+  if (paths[0] == paths[1] || std::filesystem::equivalent(paths[0], paths[1], same_error)) {
     return UsageError("recover writes a new file: OUT must not be IN");
   }
-  const ostnav::RecoveredSequence recovered = ostnav::RecoverSequenceFile(args[0]);
+  const ostnav::RecoveredSequence recovered = ostnav::RecoverSequenceFile(paths[0]);
   if (recovered.intact) {
-    std::cout << args[0] << " reads as it is (" << recovered.sequence.frames.size()
+    std::cout << paths[0] << " reads as it is (" << recovered.sequence.frames.size()
               << " frames): nothing to recover\n";
   } else {
-    std::cout << args[0] << ": " << recovered.problem << "\nrecovered "
+    std::cout << paths[0] << ": " << recovered.problem << "\nrecovered "
               << recovered.sequence.frames.size() << " frames";
     if (recovered.frames_dropped > 0) {
       std::cout << "; " << recovered.frames_dropped << " cut short by the crash dropped";
     }
     std::cout << "\n";
   }
-  ostnav::WriteSequenceFile(args[1], recovered.sequence);
-  std::cout << "wrote " << args[1] << "\n";
+  ostnav::WriteSequenceFile(paths[1], recovered.sequence);
+  std::cout << "wrote " << paths[1] << "\n";
   return 0;
 }
 
@@ -220,6 +223,8 @@ int main(int argc, char** argv) {
     if (args[0] == "info") return Info(rest);
     if (args[0] == "convert") return Convert(rest);
     if (args[0] == "recover") return Recover(rest);
+  } catch (const ostnav::cli::UsageError& e) {
+    return UsageError(args[0] + ": " + e.what());
   } catch (const std::exception& e) {
     std::cerr << "ostnav-seq: " << e.what() << "\n";
     return 1;

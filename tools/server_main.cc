@@ -16,6 +16,7 @@
 #include "server/network/igtl_server.h"
 #include "server/recording/recorder.h"
 #include "server/tracking_server.h"
+#include "tools/cli/options.h"
 
 #include <atomic>
 #include <chrono>
@@ -26,18 +27,33 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace {
+
+namespace cli = ostnav::cli;
 
 constexpr const char* kUsage = R"(usage:
   ostnav-server --config FILE [--port P] [--duration S]
       runs the tracking server of a device-set config (configs/README.md): its devices, the
       transforms it publishes and OpenIGTLink streaming on the config's address and port
-      --port P      listen on P instead of the config's server.port (0: any free port)
-      --duration S  stop after S seconds (default 0: until SIGINT or SIGTERM)
-  ostnav-server --help
+)";
+constexpr const char* kHelpAndExitCodes = R"(  ostnav-server --help
 exit codes: 0 ok, 1 bad config or unusable device or port, 2 wrong command line
 )";
+
+ostnav::cli::OptionSet DeclaredOptions() {
+  ostnav::cli::OptionSet options;
+  options.Required("--config", "FILE", "the device-set config")
+      .Value("--port", "P", "listen on P instead of the config's server.port (0: any free port)")
+      .Value("--duration", "S", "stop after S seconds (default 0: until SIGINT or SIGTERM)");
+  return options;
+}
+
+// The synopsis, every option with its help, and the exit codes.
+std::string Usage() {
+  return DeclaredOptions().Usage(kUsage, kHelpAndExitCodes);
+}
 
 std::atomic<bool> g_stop{false};
 
@@ -46,7 +62,7 @@ void OnSignal(int) {
 }
 
 int UsageError(const std::string& problem) {
-  std::cerr << "ostnav-server: " << problem << "\n" << kUsage;
+  std::cerr << "ostnav-server: " << problem << "\n" << Usage();
   return 2;
 }
 
@@ -57,33 +73,19 @@ int main(int argc, char** argv) {
   std::string config_path;
   std::optional<int> port;
   double duration_s = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (arg == "--help") {
-      std::cout << kUsage;
+  try {
+    const cli::ParsedOptions parsed = DeclaredOptions().Parse(cli::Arguments(argc, argv));
+    if (parsed.help()) {
+      std::cout << Usage();
       return 0;
-    } else if (arg == "--config" && has_value) {
-      config_path = argv[++i];
-    } else if (arg == "--port" && has_value) {
-      try {
-        port = std::stoi(argv[++i]);
-      } catch (const std::exception&) {
-        return UsageError("--port wants a number");
-      }
-      if (*port < 0 || *port > 65535) return UsageError("--port: out of range 0..65535");
-    } else if (arg == "--duration" && has_value) {
-      try {
-        duration_s = std::stod(argv[++i]);
-      } catch (const std::exception&) {
-        return UsageError("--duration wants a number of seconds");
-      }
-      if (!(duration_s >= 0)) return UsageError("--duration must not be negative");
-    } else {
-      return UsageError("unknown or incomplete option " + arg);
     }
+    config_path = parsed.Required("--config");
+    if (const auto p = parsed.Integer("--port", 0, 65535)) port = static_cast<int>(*p);
+    duration_s = parsed.Number("--duration", 0);
+    if (!(duration_s >= 0)) return UsageError("--duration must not be negative");
+  } catch (const cli::UsageError& e) {
+    return UsageError(e.what());
   }
-  if (config_path.empty()) return UsageError("--config FILE is required");
 
   try {
     DeviceSetConfig config = LoadDeviceSetConfig(config_path);

@@ -14,6 +14,7 @@
 #include "sim/camera_stream.h"
 #include "sim/ndi_server.h"
 #include "sim/scenario.h"
+#include "tools/cli/options.h"
 
 #include <atomic>
 #include <chrono>
@@ -26,6 +27,8 @@
 
 namespace {
 
+namespace cli = ostnav::cli;
+
 constexpr const char* kUsage = R"(usage:
   ostnav-sim ndi [--pty | --tcp [HOST:PORT]] [--scenario FILE] [--truth FILE.igs.mha]
                  [--camera-truth PREFIX] [--camera-supersampling N] [--no-cameras]
@@ -35,15 +38,32 @@ constexpr const char* kUsage = R"(usage:
       the default scene: a Vicra, an 8700339 reference and an 8700340 stylus.
       A scenario with "cameras" also streams each camera as OpenIGTLink IMAGE messages (8-bit
       grey, device name = camera, timestamp = exposure) on 127.0.0.1:<igtl_port>.
-      --truth FILE          the NDI ground truth (ToolToTracker per measurement)
-      --camera-truth PREFIX the camera ground truth, one file per camera:
-                            PREFIX<Camera>.igs.mha (<Tool>To<Camera> per frame, <Camera>ToTracker);
-                            default with --truth X.igs.mha: X-<Camera>.igs.mha
-      --camera-supersampling N  samples per pixel per axis (default 2)
-      --no-cameras          serve the NDI tracker only
-  ostnav-sim --help
+)";
+constexpr const char* kHelpAndExitCodes = R"(  ostnav-sim --help
 exit codes: 0 ok, 1 bad scenario file or unusable port, 2 wrong command line
 )";
+
+ostnav::cli::OptionSet DeclaredOptions() {
+  ostnav::cli::OptionSet options;
+  options.Positionals("ndi", 1, 1)
+      .Flag("--pty", "serve on a pseudo-terminal (the default)")
+      .OptionalValue("--tcp", "HOST:PORT", "serve on TCP (default 127.0.0.1:8765)")
+      .Value("--scenario", "FILE", "the scenario (default: a Vicra, a reference and a stylus)")
+      .Value("--truth", "FILE", "the NDI ground truth (ToolToTracker per measurement)")
+      .Value("--camera-truth", "PREFIX",
+             "the camera ground truth, one file per camera:\n"
+             "PREFIX<Camera>.igs.mha (<Tool>To<Camera> per frame, <Camera>ToTracker);\n"
+             "default with --truth X.igs.mha: X-<Camera>.igs.mha")
+      .Value("--camera-supersampling", "N", "samples per pixel per axis (default 2)")
+      .Flag("--no-cameras", "serve the NDI tracker only")
+      .Value("--seconds", "N", "stop after N scenario seconds (default: at SIGINT or SIGTERM)");
+  return options;
+}
+
+// The synopsis, every option with its help, and the exit codes.
+std::string Usage() {
+  return DeclaredOptions().Usage(kUsage, kHelpAndExitCodes);
+}
 
 std::atomic<bool> g_stop{false};
 
@@ -52,7 +72,7 @@ void OnSignal(int) {
 }
 
 int UsageError(const std::string& problem) {
-  std::cerr << "ostnav-sim: " << problem << "\n" << kUsage;
+  std::cerr << "ostnav-sim: " << problem << "\n" << Usage();
   return 2;
 }
 
@@ -60,61 +80,40 @@ int UsageError(const std::string& problem) {
 
 int main(int argc, char** argv) {
   using namespace ostnav;
-  if (argc >= 2 && std::string(argv[1]) == "--help") {
-    std::cout << kUsage;
-    return 0;
-  }
-  if (argc < 2 || std::string(argv[1]) != "ndi") return UsageError("expected the device: ndi");
   sim::NdiServerOptions options;
   std::string scenario_file;
   double seconds = -1;
   std::string camera_truth_prefix;
   int supersampling = sim::kDefaultCameraSupersampling;
   bool cameras = true;
-  for (int i = 2; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const bool has_value = i + 1 < argc && argv[i + 1][0] != '-';
-    if (arg == "--pty") {
-      options.transport = sim::NdiTransport::kPty;
-    } else if (arg == "--tcp") {
-      options.transport = sim::NdiTransport::kTcp;
-      if (has_value) {
-        const std::string address = argv[++i];
-        const std::size_t colon = address.rfind(':');
-        if (colon == std::string::npos) return UsageError("--tcp wants HOST:PORT, got " + address);
-        options.host = address.substr(0, colon);
-        try {
-          options.port = std::stoi(address.substr(colon + 1));
-        } catch (const std::exception&) {
-          return UsageError("--tcp: not a port number in " + address);
-        }
-        if (options.port < 0 || options.port > 65535) return UsageError("--tcp: port out of range");
-      }
-    } else if (arg == "--scenario" && has_value) {
-      scenario_file = argv[++i];
-    } else if (arg == "--truth" && has_value) {
-      options.truth_path = argv[++i];
-    } else if (arg == "--camera-truth" && has_value) {
-      camera_truth_prefix = argv[++i];
-    } else if (arg == "--camera-supersampling" && has_value) {
-      try {
-        supersampling = std::stoi(argv[++i]);
-      } catch (const std::exception&) {
-        return UsageError("--camera-supersampling wants a whole number");
-      }
-      if (supersampling < 1 || supersampling > 16)
-        return UsageError("--camera-supersampling must be 1..16");
-    } else if (arg == "--no-cameras") {
-      cameras = false;
-    } else if (arg == "--seconds" && has_value) {
-      try {
-        seconds = std::stod(argv[++i]);
-      } catch (const std::exception&) {
-        return UsageError("--seconds wants a number");
-      }
-    } else {
-      return UsageError("unknown or incomplete option " + arg);
+  try {
+    const cli::ParsedOptions parsed = DeclaredOptions().Parse(cli::Arguments(argc, argv));
+    if (parsed.help()) {
+      std::cout << Usage();
+      return 0;
     }
+    if (parsed.positionals().front() != "ndi") return UsageError("expected the device: ndi");
+    if (parsed.Has("--pty") && parsed.Has("--tcp"))
+      return UsageError("give --pty or --tcp, not both");
+    if (const auto address = parsed.Get("--tcp")) {
+      options.transport = sim::NdiTransport::kTcp;
+      if (!address->empty()) {
+        const std::size_t colon = address->rfind(':');
+        if (colon == std::string::npos) return UsageError("--tcp wants HOST:PORT, got " + *address);
+        options.host = address->substr(0, colon);
+        options.port =
+            static_cast<int>(cli::ParseInteger("--tcp", address->substr(colon + 1), 0, 65535));
+      }
+    }
+    scenario_file = parsed.Get("--scenario", "");
+    if (const auto truth = parsed.Get("--truth")) options.truth_path = *truth;
+    camera_truth_prefix = parsed.Get("--camera-truth", "");
+    supersampling =
+        static_cast<int>(parsed.Integer("--camera-supersampling", supersampling, 1, 16));
+    cameras = !parsed.Flag("--no-cameras");
+    seconds = parsed.Number("--seconds", seconds);
+  } catch (const cli::UsageError& e) {
+    return UsageError(e.what());
   }
   try {
     const sim::Scenario scenario =

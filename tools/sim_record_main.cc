@@ -19,6 +19,7 @@
 #include "sim/marker_measurement.h"
 #include "sim/motion.h"
 #include "sim/tracker_model.h"
+#include "tools/cli/options.h"
 
 #include <nlohmann/json.hpp>
 
@@ -27,6 +28,7 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <random>
@@ -42,13 +44,8 @@ constexpr const char* kUsage = R"(usage:
       pivot: the tip rests in a divot while the shaft circles a 25 degree cone (4 cycles)
       spin:  the tip rests in a divot while the stylus turns +-90 degrees about its shaft
       sweep: the stylus slides and turns between two poses (not a pivot)
-      --noise-mm  3D RMS noise of each marker (default 0.25, a Vicra)
-      --frames    number of frames at 20 Hz (default 1000)
-      --seed      noise seed (default 1)
-      --dropout   fraction of stylus frames reported MISSING (default 0)
-      --truth     also write the true tip offset, pivot point and shaft axis as JSON
-exit codes: 0 written, 1 cannot write, 2 wrong command line
 )";
+constexpr const char* kExitCodes = "exit codes: 0 written, 1 cannot write, 2 wrong command line\n";
 
 // Marker positions (mm, tool frame) of NDI's passive stylus 8700340 and reference 8700339.
 const std::vector<Eigen::Vector3d> kStylusMarkers = {
@@ -73,61 +70,45 @@ struct Options {
   double dropout = 0;
 };
 
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ostnav::cli::UsageError;
 
-double ParseNumber(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value)) {
-    throw UsageError(option + " needs a number, got '" + text + "'");
-  }
-  return value;
+ostnav::cli::OptionSet DeclaredOptions() {
+  ostnav::cli::OptionSet options;
+  options.Positionals("pivot|spin|sweep", 1, 1)
+      .Required("--out", "F.igs.mha", "the recording to write")
+      .Value("--noise-mm", "S", "3D RMS noise of each marker (default 0.25, a Vicra)")
+      .Value("--frames", "N", "number of frames at 20 Hz (default 1000)")
+      .Value("--seed", "S", "noise seed (default 1)")
+      .Value("--dropout", "FRACTION", "fraction of stylus frames reported MISSING (default 0)")
+      .Value("--truth", "T.json",
+             "also write the true tip offset, pivot point and shaft axis as JSON");
+  return options;
 }
 
-Options ParseArguments(int argc, char** argv) {
-  if (argc < 2) throw UsageError("needs a motion: pivot, spin or sweep");
+// The synopsis, every option with its help, and the exit codes.
+std::string Usage() {
+  return DeclaredOptions().Usage(kUsage, kExitCodes);
+}
+
+// The options; nullopt when --help was asked for.
+std::optional<Options> ParseArguments(int argc, char** argv) {
+  const ostnav::cli::ParsedOptions parsed =
+      DeclaredOptions().Parse(ostnav::cli::Arguments(argc, argv));
+  if (parsed.help()) return std::nullopt;
   Options o;
-  o.motion = argv[1];
+  o.motion = parsed.positionals().front();
   if (o.motion != "pivot" && o.motion != "spin" && o.motion != "sweep") {
     throw UsageError("unknown motion '" + o.motion + "' (pivot, spin or sweep)");
   }
-  for (int i = 2; i < argc; ++i) {
-    const std::string option = argv[i];
-    if (i + 1 >= argc) throw UsageError(option + " needs a value");
-    const std::string value = argv[++i];
-    if (option == "--out") {
-      o.out = value;
-    } else if (option == "--truth") {
-      o.truth = value;
-    } else if (option == "--noise-mm") {
-      o.noise_mm = ParseNumber(option, value);
-      if (o.noise_mm < 0) throw UsageError("--noise-mm must not be negative");
-    } else if (option == "--frames") {
-      const double frames = ParseNumber(option, value);
-      if (frames < 1 || frames > 1e6 || frames != std::floor(frames)) {
-        throw UsageError("--frames must be a whole number from 1 to 1000000");
-      }
-      o.frames = static_cast<int>(frames);
-    } else if (option == "--seed") {
-      const double seed = ParseNumber(option, value);
-      if (seed < 0 || seed != std::floor(seed)) throw UsageError("--seed must be a whole number");
-      o.seed = static_cast<std::uint64_t>(seed);
-    } else if (option == "--dropout") {
-      o.dropout = ParseNumber(option, value);
-      if (o.dropout < 0 || o.dropout > 1) throw UsageError("--dropout must be from 0 to 1");
-    } else {
-      throw UsageError("unknown option " + option);
-    }
-  }
-  if (o.out.empty()) throw UsageError("--out F.igs.mha is required");
+  o.out = parsed.Required("--out");
+  o.truth = parsed.Get("--truth", "");
+  o.noise_mm = parsed.Number("--noise-mm", o.noise_mm);
+  if (o.noise_mm < 0) throw UsageError("--noise-mm must not be negative");
+  o.frames = static_cast<int>(parsed.Integer("--frames", o.frames, 1, 1000000));
+  o.seed = static_cast<std::uint64_t>(
+      parsed.Integer("--seed", 1, 0, std::numeric_limits<long long>::max()));
+  o.dropout = parsed.Number("--dropout", o.dropout);
+  if (o.dropout < 0 || o.dropout > 1) throw UsageError("--dropout must be from 0 to 1");
   return o;
 }
 
@@ -251,9 +232,14 @@ void WriteTruth(const Options& o) {
 int main(int argc, char** argv) {
   Options options;
   try {
-    options = ParseArguments(argc, argv);
+    const std::optional<Options> parsed = ParseArguments(argc, argv);
+    if (!parsed) {
+      std::cout << Usage();
+      return 0;
+    }
+    options = *parsed;
   } catch (const UsageError& e) {
-    std::cerr << "ostnav-sim-record: " << e.what() << "\n" << kUsage;
+    std::cerr << "ostnav-sim-record: " << e.what() << "\n" << Usage();
     return 2;
   }
   try {

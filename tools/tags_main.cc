@@ -11,7 +11,6 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,11 +26,13 @@
 #include "server/devices/camera/pixel_noise_estimator.h"
 #include "server/devices/camera/tag_detector.h"
 #include "server/devices/camera/tag_pose.h"
+#include "tools/cli/options.h"
 
 namespace {
 
 using namespace ostnav;
 using namespace ostnav::server;
+namespace cli = ostnav::cli;
 
 constexpr const char* kUsage = R"(usage: ostnav-tags detect IMAGE --tag-size-mm S
            (--fx F --fy F --cx F --cy F [--distortion k1,k2,p1,p2[,k3...]] | --intrinsics FILE)
@@ -74,30 +75,9 @@ Exit codes: 0 done (also when no tag is found), 1 image or calibration unreadabl
 command line.
 )";
 
-[[noreturn]] void UsageError(const std::string& message) {
+[[noreturn]] void RefuseCommandLine(const std::string& message) {
   std::cerr << "ostnav-tags: " << message << "\n(ostnav-tags --help for usage)\n";
   std::exit(2);
-}
-
-double ParseNumber(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value))
-    UsageError(flag + " expects a number, got '" + text + "'");
-  return value;
-}
-
-std::vector<double> ParseList(const std::string& flag, const std::string& text) {
-  std::vector<double> values;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) values.push_back(ParseNumber(flag, item));
-  return values;
 }
 
 const char* ChoiceName(TagPoseChoice choice) {
@@ -112,100 +92,90 @@ const char* ChoiceName(TagPoseChoice choice) {
   return "?";
 }
 
-// The camera's intrinsics from --intrinsics FILE or from --fx/--fy/--cx/--cy/--distortion.
-struct IntrinsicsArgs {
-  std::optional<std::string> path;
-  std::optional<double> fx, fy, cx, cy;
+// The camera's intrinsics: --intrinsics FILE or --fx/--fy/--cx/--cy/--distortion.
+void DeclareIntrinsics(cli::OptionSet& options) {
+  options.Value("--fx", "F", "focal length in x (px)")
+      .Value("--fy", "F", "focal length in y (px)")
+      .Value("--cx", "F", "principal point x (px)")
+      .Value("--cy", "F", "principal point y (px)")
+      .Value("--distortion", "k1,k2,p1,p2[,k3...]", "OpenCV distortion coefficients")
+      .Value("--intrinsics", "FILE", "a camera calibration JSON instead of --fx .. --distortion");
+}
+
+// Exits 2 for a wrong combination, 1 for an unreadable calibration file.
+CameraIntrinsics LoadIntrinsics(const cli::ParsedOptions& parsed) {
+  const std::optional<double> fx = parsed.Number("--fx"), fy = parsed.Number("--fy"),
+                              cx = parsed.Number("--cx"), cy = parsed.Number("--cy");
   std::vector<double> distortion;
-
-  // Takes the flag at args[i] (and its value) if it is one of these; false if it is not.
-  bool Take(const std::vector<std::string>& args, std::size_t& i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) UsageError(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--fx")
-      fx = ParseNumber(a, value());
-    else if (a == "--fy")
-      fy = ParseNumber(a, value());
-    else if (a == "--cx")
-      cx = ParseNumber(a, value());
-    else if (a == "--cy")
-      cy = ParseNumber(a, value());
-    else if (a == "--distortion")
-      distortion = ParseList(a, value());
-    else if (a == "--intrinsics")
-      path = value();
-    else
-      return false;
-    return true;
-  }
-
-  // Exits 2 for a wrong combination, 1 for an unreadable calibration file.
-  CameraIntrinsics Load() const {
-    CameraIntrinsics intrinsics;
-    if (path) {
-      if (fx || fy || cx || cy || !distortion.empty())
-        UsageError("give either --intrinsics or --fx/--fy/--cx/--cy/--distortion, not both");
-      try {
-        return LoadCameraIntrinsics(*path);
-      } catch (const ConfigError& e) {
-        std::cerr << "ostnav-tags: " << e.what() << "\n";
-        std::exit(1);
-      }
+  if (const auto text = parsed.Get("--distortion"))
+    distortion = cli::ParseNumbers("--distortion", *text);
+  if (const auto path = parsed.Get("--intrinsics")) {
+    if (fx || fy || cx || cy || !distortion.empty())
+      RefuseCommandLine("give either --intrinsics or --fx/--fy/--cx/--cy/--distortion, not both");
+    try {
+      return LoadCameraIntrinsics(*path);
+    } catch (const ConfigError& e) {
+      std::cerr << "ostnav-tags: " << e.what() << "\n";
+      std::exit(1);
     }
-    if (!fx || !fy || !cx || !cy) UsageError("--fx, --fy, --cx and --cy are all needed");
-    if (!(*fx > 0) || !(*fy > 0)) UsageError("--fx and --fy must be positive");
-    intrinsics.fx = *fx;
-    intrinsics.fy = *fy;
-    intrinsics.cx = *cx;
-    intrinsics.cy = *cy;
-    intrinsics.distortion = distortion;
-    return intrinsics;
   }
-};
+  if (!fx || !fy || !cx || !cy) RefuseCommandLine("--fx, --fy, --cx and --cy are all needed");
+  if (!(*fx > 0) || !(*fy > 0)) RefuseCommandLine("--fx and --fy must be positive");
+  CameraIntrinsics intrinsics;
+  intrinsics.fx = *fx;
+  intrinsics.fy = *fy;
+  intrinsics.cx = *cx;
+  intrinsics.cy = *cy;
+  intrinsics.distortion = distortion;
+  return intrinsics;
+}
+
+// The AprilTag detector's options, shared by detect and noise.
+void DeclareDetector(cli::OptionSet& options) {
+  options.Value("--family", "NAME", "tag36h11 (default), tag25h9, tag16h5, tagStandard41h12")
+      .Value("--decimation", "D", "quad search on a D-times smaller image (default 2)")
+      .Value("--sigma", "S", "Gaussian blur before the quad search (default 0)")
+      .Flag("--no-refine-edges", "do not refine the quads' edges");
+}
+
+TagDetectorOptions DetectorOptions(const cli::ParsedOptions& parsed) {
+  TagDetectorOptions options;
+  options.family = parsed.Get("--family", options.family);
+  options.decimation = parsed.Number("--decimation", options.decimation);
+  options.sigma = parsed.Number("--sigma", options.sigma);
+  options.refine_edges = !parsed.Flag("--no-refine-edges");
+  return options;
+}
+
+// Parses a command's options; exits 0 after printing the usage for --help.
+cli::ParsedOptions ParseCommand(const cli::OptionSet& options,
+                                const std::vector<std::string>& args) {
+  cli::ParsedOptions parsed = options.Parse(args);
+  if (parsed.help()) {
+    std::cout << kUsage << "\noptions of this command:\n" << options.Help();
+    std::exit(0);
+  }
+  return parsed;
+}
 
 int Detect(const std::vector<std::string>& args) {
-  std::optional<std::string> image_path;
-  std::optional<double> tag_size;
-  IntrinsicsArgs camera;
-  TagDetectorOptions detector_options;
+  cli::OptionSet declared;
+  declared.Positionals("IMAGE", 0, 1).Value("--tag-size-mm", "S", "edge of the tags' black square");
+  DeclareIntrinsics(declared);
+  DeclareDetector(declared);
+  declared.Value("--sigma-px", "P", "corner noise for the pose covariance (default 0.1 px)")
+      .Flag("--json", "print JSON");
+  const cli::ParsedOptions parsed = ParseCommand(declared, args);
+  const TagDetectorOptions detector_options = DetectorOptions(parsed);
   TagPoseOptions pose_options;
-  bool json = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) UsageError(a + " needs a value");
-      return args[++i];
-    };
-    if (camera.Take(args, i))
-      continue;
-    else if (a == "--tag-size-mm")
-      tag_size = ParseNumber(a, value());
-    else if (a == "--family")
-      detector_options.family = value();
-    else if (a == "--decimation")
-      detector_options.decimation = ParseNumber(a, value());
-    else if (a == "--sigma")
-      detector_options.sigma = ParseNumber(a, value());
-    else if (a == "--sigma-px")
-      pose_options.sigma_px = ParseNumber(a, value());
-    else if (a == "--no-refine-edges")
-      detector_options.refine_edges = false;
-    else if (a == "--json")
-      json = true;
-    else if (!a.empty() && a[0] == '-')
-      UsageError("unknown option " + a);
-    else if (!image_path)
-      image_path = a;
-    else
-      UsageError("more than one image given");
-  }
-  if (!image_path) UsageError("detect needs an IMAGE");
-  if (!tag_size || !(*tag_size > 0)) UsageError("--tag-size-mm must be given and positive");
+  pose_options.sigma_px = parsed.Number("--sigma-px", pose_options.sigma_px);
+  const std::optional<double> tag_size = parsed.Number("--tag-size-mm");
+  const bool json = parsed.Flag("--json");
+  if (parsed.positionals().empty()) RefuseCommandLine("detect needs an IMAGE");
+  const std::optional<std::string> image_path = parsed.positionals().front();
+  if (!tag_size || !(*tag_size > 0)) RefuseCommandLine("--tag-size-mm must be given and positive");
 
-  const CameraIntrinsics intrinsics = camera.Load();
+  const CameraIntrinsics intrinsics = LoadIntrinsics(parsed);
 
   const cv::Mat image = cv::imread(*image_path, cv::IMREAD_GRAYSCALE);
   if (image.empty()) {
@@ -217,7 +187,7 @@ int Detect(const std::vector<std::string>& args) {
     TagDetector detector(detector_options);
     tags = detector.Detect({image.data, image.cols, image.rows, static_cast<int>(image.step)});
   } catch (const std::invalid_argument& e) {
-    UsageError(e.what());
+    RefuseCommandLine(e.what());
   }
 
   nlohmann::ordered_json out;
@@ -265,44 +235,24 @@ int Detect(const std::vector<std::string>& args) {
 }
 
 int Noise(const std::vector<std::string>& args) {
-  std::optional<std::string> folder;
-  std::optional<double> tag_size;
-  std::vector<std::string> layout_paths;
-  IntrinsicsArgs camera;
-  TagDetectorOptions detector_options;
-  bool json = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) UsageError(a + " needs a value");
-      return args[++i];
-    };
-    if (camera.Take(args, i))
-      continue;
-    else if (a == "--images")
-      folder = value();
-    else if (a == "--layout")
-      layout_paths.push_back(value());
-    else if (a == "--tag-size-mm")
-      tag_size = ParseNumber(a, value());
-    else if (a == "--family")
-      detector_options.family = value();
-    else if (a == "--decimation")
-      detector_options.decimation = ParseNumber(a, value());
-    else if (a == "--sigma")
-      detector_options.sigma = ParseNumber(a, value());
-    else if (a == "--no-refine-edges")
-      detector_options.refine_edges = false;
-    else if (a == "--json")
-      json = true;
-    else
-      UsageError("unknown option " + a);
-  }
-  if (!folder) UsageError("noise needs --images DIR");
+  cli::OptionSet declared;
+  declared.Value("--images", "DIR", "the folder of images")
+      .Repeated("--layout", "L.json", "a tag body's layout file")
+      .Value("--tag-size-mm", "S", "or single tags of this size (mm)");
+  DeclareIntrinsics(declared);
+  DeclareDetector(declared);
+  declared.Flag("--json", "print JSON");
+  const cli::ParsedOptions parsed = ParseCommand(declared, args);
+  const TagDetectorOptions detector_options = DetectorOptions(parsed);
+  const std::optional<std::string> folder = parsed.Get("--images");
+  const std::optional<double> tag_size = parsed.Number("--tag-size-mm");
+  const std::vector<std::string> layout_paths = parsed.All("--layout");
+  const bool json = parsed.Flag("--json");
+  if (!folder) RefuseCommandLine("noise needs --images DIR");
   if (layout_paths.empty() == !tag_size)
-    UsageError("give either --layout (one or more) or --tag-size-mm, not both nor neither");
-  if (tag_size && !(*tag_size > 0)) UsageError("--tag-size-mm must be positive");
-  const CameraIntrinsics intrinsics = camera.Load();
+    RefuseCommandLine("give either --layout (one or more) or --tag-size-mm, not both nor neither");
+  if (tag_size && !(*tag_size > 0)) RefuseCommandLine("--tag-size-mm must be positive");
+  const CameraIntrinsics intrinsics = LoadIntrinsics(parsed);
 
   std::vector<TagLayout> layouts;
   try {
@@ -322,7 +272,7 @@ int Noise(const std::vector<std::string>& args) {
   try {
     detector = std::make_unique<TagDetector>(detector_options);
   } catch (const std::invalid_argument& e) {
-    UsageError(e.what());
+    RefuseCommandLine(e.what());
   }
 
   PixelNoiseEstimator estimator;
@@ -394,12 +344,16 @@ int Noise(const std::vector<std::string>& args) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) UsageError("no command");
+  if (args.empty()) RefuseCommandLine("no command");
   if (args[0] == "--help" || args[0] == "-h") {
     std::cout << kUsage;
     return 0;
   }
-  if (args[0] == "detect") return Detect({args.begin() + 1, args.end()});
-  if (args[0] == "noise") return Noise({args.begin() + 1, args.end()});
-  UsageError("unknown command '" + args[0] + "'");
+  try {
+    if (args[0] == "detect") return Detect({args.begin() + 1, args.end()});
+    if (args[0] == "noise") return Noise({args.begin() + 1, args.end()});
+  } catch (const cli::UsageError& e) {
+    RefuseCommandLine(e.what());
+  }
+  RefuseCommandLine("unknown command '" + args[0] + "'");
 }

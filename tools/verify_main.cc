@@ -53,6 +53,7 @@
 #include "sim/marker_measurement.h"
 #include "sim/motion.h"
 #include "sim/tracker_model.h"
+#include "tools/cli/options.h"
 #include "verify/accuracy_report.h"
 #include "verify/astm_evaluation.h"
 #include "verify/astm_plan.h"
@@ -85,22 +86,13 @@ using ostnav::Rigid3;
 namespace verify = ostnav::verify;
 namespace sim = ostnav::sim;
 
-constexpr const char* kUsage = R"(usage:
+constexpr const char* kSynopsis = R"(usage:
   ostnav-verify --simulate [--protocol s1|astm|both] [--noise-mm 0.25] [--seed N] --out DIR
                 [--json] [--max-mean-distance-mm 0.5] [--max-mean-angle-deg 0.6]
                 [--max-astm-mm 0.5] [--pointing-noise-px 2] [--inject-tip-error-mm E]
-      --simulate   run the accuracy protocols in the virtual operating room
-      --protocol   s1 (the accuracy block), astm (ASTM F2554 measurements) or both (default)
-      --noise-mm   3D RMS noise of each marker of the simulated Vicra (default 0.25)
-      --seed       seed of the noise and of the scripted technician (default 1)
-      --out        folder for holes.csv, summary.json and report.html
-      --json       print the summary as JSON instead of the table
-      --max-mean-distance-mm, --max-mean-angle-deg   S1 acceptance limits (default 0.5, 0.6)
-      --max-astm-mm  ASTM acceptance limit on every pooled bias and precision (default 0.5)
-      --pointing-noise-px  the simulated surgeon's SPAAM pointing noise per axis (default 2)
-      --inject-tip-error-mm  move the calibrated tip sideways by E mm (a broken stage)
-exit codes: 0 passed, 2 refused input or failed the acceptance limits, 1 other errors
 )";
+constexpr const char* kExitCodes =
+    "exit codes: 0 passed, 2 refused input or failed the acceptance limits, 1 other errors\n";
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kFrameRateHz = 20;  // a Vicra
@@ -134,10 +126,7 @@ struct Options {
   double pointing_noise_px = 2.0;
 };
 
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ostnav::cli::UsageError;
 
 template <typename... Parts>
 std::string Join(const Parts&... parts) {
@@ -154,73 +143,66 @@ std::string Fixed(double value, int digits = 3) {
   return text.str();
 }
 
-double ParseNumber(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value)) {
-    throw UsageError(Join(option, " needs a number, got '", text, "'"));
-  }
+ostnav::cli::OptionSet DeclaredOptions() {
+  ostnav::cli::OptionSet options;
+  options.Flag("--simulate", "run the accuracy protocols in the virtual operating room")
+      .Value("--protocol", "s1|astm|both",
+             "s1 (the accuracy block), astm (ASTM F2554 measurements) or both (default)")
+      .Value("--noise-mm", "S", "3D RMS noise of each marker of the simulated Vicra (default 0.25)")
+      .Value("--seed", "N", "seed of the noise and of the scripted technician (default 1)")
+      .Required("--out", "DIR", "folder for holes.csv, summary.json and report.html")
+      .Flag("--json", "print the summary as JSON instead of the table")
+      .Value("--max-mean-distance-mm", "D", "S1 acceptance limit (default 0.5)")
+      .Value("--max-mean-angle-deg", "A", "S1 acceptance limit (default 0.6)")
+      .Value("--max-astm-mm", "D",
+             "ASTM acceptance limit on every pooled bias and precision (default 0.5)")
+      .Value("--pointing-noise-px", "P",
+             "the simulated surgeon's SPAAM pointing noise per axis (default 2)")
+      .Value("--inject-tip-error-mm", "E", "move the calibrated tip sideways by E mm");
+  return options;
+}
+
+// The synopsis, every option with its help, and the exit codes.
+std::string Usage() {
+  return DeclaredOptions().Usage(kSynopsis, kExitCodes);
+}
+
+// A positive limit, or the default.
+double PositiveNumber(const ostnav::cli::ParsedOptions& parsed, const std::string& name,
+                      double fallback) {
+  const double value = parsed.Number(name, fallback);
+  if (value <= 0) throw UsageError(Join(name, " must be positive"));
   return value;
 }
 
-Options ParseArguments(int argc, char** argv) {
+// The options; nullopt after printing --help.
+std::optional<Options> ParseArguments(int argc, char** argv) {
+  const ostnav::cli::ParsedOptions parsed =
+      DeclaredOptions().Parse(ostnav::cli::Arguments(argc, argv));
+  if (parsed.help()) return std::nullopt;
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string option = argv[i];
-    if (option == "--simulate") {
-      o.simulate = true;
-      continue;
-    }
-    if (option == "--json") {
-      o.json = true;
-      continue;
-    }
-    if (i + 1 >= argc) throw UsageError(Join(option, " needs a value"));
-    const std::string value = argv[++i];
-    if (option == "--out") {
-      o.out = value;
-    } else if (option == "--noise-mm") {
-      o.noise_mm = ParseNumber(option, value);
-      if (o.noise_mm < 0 || o.noise_mm > 2) throw UsageError("--noise-mm must be from 0 to 2");
-    } else if (option == "--seed") {
-      const double seed = ParseNumber(option, value);
-      if (seed < 0 || seed != std::floor(seed) || seed > 4e9) {
-        throw UsageError("--seed must be a whole number from 0 to 4000000000");
-      }
-      o.seed = static_cast<std::uint64_t>(seed);
-    } else if (option == "--max-mean-distance-mm") {
-      o.max_mean_distance_mm = ParseNumber(option, value);
-      if (o.max_mean_distance_mm <= 0) throw UsageError(Join(option, " must be positive"));
-    } else if (option == "--max-mean-angle-deg") {
-      o.max_mean_angle_deg = ParseNumber(option, value);
-      if (o.max_mean_angle_deg <= 0) throw UsageError(Join(option, " must be positive"));
-    } else if (option == "--protocol") {
-      if (value != "s1" && value != "astm" && value != "both") {
-        throw UsageError(Join("--protocol must be s1, astm or both, got '", value, "'"));
-      }
-      o.s1 = value != "astm";
-      o.astm = value != "s1";
-    } else if (option == "--max-astm-mm") {
-      o.max_astm_mm = ParseNumber(option, value);
-      if (o.max_astm_mm <= 0) throw UsageError(Join(option, " must be positive"));
-    } else if (option == "--pointing-noise-px") {
-      o.pointing_noise_px = ParseNumber(option, value);
-      if (o.pointing_noise_px < 0 || o.pointing_noise_px > 50) {
-        throw UsageError("--pointing-noise-px must be from 0 to 50");
-      }
-    } else if (option == "--inject-tip-error-mm") {
-      o.inject_tip_error_mm = ParseNumber(option, value);
-      if (std::abs(o.inject_tip_error_mm) > 20) {
-        throw UsageError("--inject-tip-error-mm must be from -20 to 20");
-      }
-    } else {
-      throw UsageError(Join("unknown option ", option));
-    }
+  o.simulate = parsed.Flag("--simulate");
+  o.json = parsed.Flag("--json");
+  o.out = parsed.Required("--out");
+  o.noise_mm = parsed.Number("--noise-mm", o.noise_mm);
+  if (o.noise_mm < 0 || o.noise_mm > 2) throw UsageError("--noise-mm must be from 0 to 2");
+  o.seed = static_cast<std::uint64_t>(parsed.Integer("--seed", 1, 0, 4000000000LL));
+  o.max_mean_distance_mm = PositiveNumber(parsed, "--max-mean-distance-mm", o.max_mean_distance_mm);
+  o.max_mean_angle_deg = PositiveNumber(parsed, "--max-mean-angle-deg", o.max_mean_angle_deg);
+  o.max_astm_mm = PositiveNumber(parsed, "--max-astm-mm", o.max_astm_mm);
+  const std::string protocol = parsed.Get("--protocol", "both");
+  if (protocol != "s1" && protocol != "astm" && protocol != "both") {
+    throw UsageError(Join("--protocol must be s1, astm or both, got '", protocol, "'"));
+  }
+  o.s1 = protocol != "astm";
+  o.astm = protocol != "s1";
+  o.pointing_noise_px = parsed.Number("--pointing-noise-px", o.pointing_noise_px);
+  if (o.pointing_noise_px < 0 || o.pointing_noise_px > 50) {
+    throw UsageError("--pointing-noise-px must be from 0 to 50");
+  }
+  o.inject_tip_error_mm = parsed.Number("--inject-tip-error-mm", 0);
+  if (std::abs(o.inject_tip_error_mm) > 20) {
+    throw UsageError("--inject-tip-error-mm must be from -20 to 20");
   }
   if (!o.simulate) {
 #ifdef OSTNAV_LIVE_VERIFY
@@ -229,7 +211,6 @@ Options ParseArguments(int argc, char** argv) {
     throw UsageError("--simulate is needed (this build has no --live)");
 #endif
   }
-  if (o.out.empty()) throw UsageError("--out DIR is required");
   return o;
 }
 
@@ -730,7 +711,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (std::find(args.begin(), args.end(), "--live") != args.end()) {
     if (std::find(args.begin(), args.end(), "--simulate") != args.end()) {
-      std::cerr << "ostnav-verify: --live and --simulate exclude each other\n" << kUsage;
+      std::cerr << "ostnav-verify: --live and --simulate exclude each other\n" << Usage();
       return 2;
     }
     return ostnav::wizards::RunLiveVerification(args, std::cin, std::cout, std::cerr);
@@ -738,9 +719,17 @@ int main(int argc, char** argv) {
 #endif
   Options options;
   try {
-    options = ParseArguments(argc, argv);
+    const std::optional<Options> parsed = ParseArguments(argc, argv);
+    if (!parsed) {
+      std::cout << Usage();
+#ifdef OSTNAV_LIVE_VERIFY
+      std::cout << ostnav::wizards::kLiveVerifyUsage;
+#endif
+      return 0;
+    }
+    options = *parsed;
   } catch (const UsageError& e) {
-    std::cerr << "ostnav-verify: " << e.what() << "\n" << kUsage;
+    std::cerr << "ostnav-verify: " << e.what() << "\n" << Usage();
 #ifdef OSTNAV_LIVE_VERIFY
     std::cerr << ostnav::wizards::kLiveVerifyUsage;
 #endif

@@ -13,44 +13,33 @@
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
 #include "sim/tracker_model.h"
+#include "tests/support/live_processes.h"
+#include "tests/support/scenario_json.h"
 
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
-#include <fcntl.h>
 #include <netinet/in.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
-
-extern char** environ;
 
 namespace ostnav::tools {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBin = std::string(OSTNAV_BINARY_DIR) + "/bin/";
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using test::JsonPose;
+using test::ReadFile;
+using test::RunProgram;
 
 class HmdWizard : public ::testing::Test {
  protected:
@@ -196,77 +185,13 @@ TEST_F(HmdWizard, AnOutlierAlignmentIsFlaggedAndTakenAgainWithRedoOutliers) {
 // ----------------------------------------------------------------------------------------------
 // The program, as a process.
 
-// A child process with its output in files; killed (its own pid only) if still running at the
-// end of the test.
-class Child {
- public:
-  Child(const std::vector<std::string>& argv, const fs::path& out, const fs::path& err) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    if (posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~Child() {
-    if (pid_ > 0 && !exit_code_) {
-      ::kill(pid_, SIGTERM);
-      if (!Wait(5.0)) {
-        ::kill(pid_, SIGKILL);
-        Wait(5.0);
-      }
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  // Waits at most timeout_s for the exit; the exit code (-1 if killed by a signal), or nullopt.
-  std::optional<int> Wait(double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (!exit_code_) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        break;
-      }
-      if (std::chrono::steady_clock::now() > end) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return exit_code_;
-  }
-  void Terminate() { ::kill(pid_, SIGTERM); }
-
- private:
-  pid_t pid_ = -1;
-  std::optional<int> exit_code_;
-};
-
-struct Outcome {
-  std::optional<int> exit_code;
-  std::string out;
-  std::string err;
-};
-
-Outcome RunProgram(const fs::path& dir, std::vector<std::string> argv, double timeout_s) {
-  argv[0] = kBin + argv[0];
-  Child child(argv, dir / "stdout.txt", dir / "stderr.txt");
-  Outcome o;
-  o.exit_code = child.Wait(timeout_s);
-  o.out = ReadText(dir / "stdout.txt");
-  o.err = ReadText(dir / "stderr.txt");
-  return o;
-}
-
 TEST_F(HmdWizard, TheProgramSnapshotsEachAlignmentAndARefusedRunLeavesThePreviousFileInForce) {
   const fs::path out = dir_ / "hmd-eyes.json";
-  const Outcome first =
-      RunProgram(dir_,
-                 {"ostnav-calibrate", "hmd", "--simulate", "--eye", "both", "--alignments", "8",
-                  "--width", "640", "--height", "400", "--offscreen", "--snapshot",
-                  (dir_ / "snaps").string(), "--out", out.string(), "--seed", "3"},
-                 120);
+  const test::ProgramOutcome first = RunProgram(
+      "ostnav-calibrate hmd --simulate --eye both --alignments 8 --width 640 --height 400 "
+      "--offscreen --snapshot " +
+          (dir_ / "snaps").string() + " --out " + out.string() + " --seed 3",
+      dir_ / "first", 120);
   ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
   EXPECT_NE(first.out.find("saved left right eye calibration to " + out.string()),
             std::string::npos)
@@ -279,24 +204,25 @@ TEST_F(HmdWizard, TheProgramSnapshotsEachAlignmentAndARefusedRunLeavesThePreviou
       EXPECT_TRUE(fs::exists(dir_ / "snaps" / name)) << name;
     }
   }
-  const std::string saved = ReadText(out);
+  const std::string saved = ReadFile(out);
 
   // All at one depth: refused (exit 2, the reason on stderr); the file is untouched, no version
   // is added.
-  const Outcome refused = RunProgram(
-      dir_,
-      {"ostnav-calibrate", "hmd", "--simulate", "--eye", "left", "--alignments", "8", "--width",
-       "640", "--height", "400", "--headless", "--depths-mm", "400", "--out", out.string()},
-      60);
+  const test::ProgramOutcome refused = RunProgram(
+      "ostnav-calibrate hmd --simulate --eye left --alignments 8 --width 640 --height 400 "
+      "--headless --depths-mm 400 --out " +
+          out.string(),
+      dir_ / "refused", 60);
   EXPECT_EQ(refused.exit_code, 2) << refused.out << refused.err;
   EXPECT_NE(refused.err.find("refused: SPAAM: the aligned points are all at about one depth"),
             std::string::npos)
       << refused.err;
-  EXPECT_EQ(ReadText(out), saved);
+  EXPECT_EQ(ReadFile(out), saved);
   EXPECT_FALSE(fs::exists(dir_ / "hmd-eyes.json.1"));
 
   // A wrong command line: exit 1 with the usage.
-  const Outcome usage = RunProgram(dir_, {"ostnav-calibrate", "hmd", "--eye", "middle"}, 30);
+  const test::ProgramOutcome usage =
+      RunProgram("ostnav-calibrate hmd --eye middle", dir_ / "usage", 30);
   EXPECT_EQ(usage.exit_code, 1);
   EXPECT_NE(usage.err.find("--eye wants left, right or both"), std::string::npos) << usage.err;
 }
@@ -316,17 +242,6 @@ int FreePort() {
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
   ::close(fd);
   return ntohs(address.sin_port);
-}
-
-std::string JsonVector(const Eigen::Vector3d& v) {
-  return "[" + FormatShortest(v.x()) + ", " + FormatShortest(v.y()) + ", " + FormatShortest(v.z()) +
-         "]";
-}
-
-std::string JsonPose(const Rigid3& pose) {
-  const Eigen::AngleAxisd rotation(pose.linear());
-  return "{\"translation_mm\": " + JsonVector(pose.translation()) + ", \"rotation_vector_deg\": " +
-         JsonVector(rotation.axis() * rotation.angle() * 180 / M_PI) + "}";
 }
 
 TEST_F(HmdWizard, LiveAgainstARealServerTheHeldTipCalibratesTheLeftEyeAndKeepsTheRightOne) {
@@ -372,16 +287,17 @@ TEST_F(HmdWizard, LiveAgainstARealServerTheHeldTipCalibratesTheLeftEyeAndKeepsTh
     EXPECT_TRUE(volume.Contains(points_in_tracker.back() - stylus_rotation * tip_in_stylus));
   }
 
-  // The stylus is hidden for the first 4 segments (the wizard and the server start up), then
-  // appears held at the first point, and moves to each next one (0.4 s) and holds it (1.0 s).
+  // The stylus is hidden for the first 6 segments (8.4 s: the server is up and the wizard
+  // connected by then), then appears held at the first point, and moves to each next one (0.4 s)
+  // and holds it (1.0 s).
   constexpr double kMove = 0.4;
   constexpr double kDwell = 1.0;
-  constexpr int kLeadSegments = 4;
+  constexpr int kLeadSegments = 6;
   std::string points_json;
-  for (int i = 0; i < kLeadSegments; ++i) points_json += JsonVector(points_in_tracker[0]) + ", ";
+  for (int i = 0; i < kLeadSegments; ++i) points_json += test::Json3(points_in_tracker[0]) + ", ";
   for (std::size_t i = 0; i < points_in_tracker.size(); ++i) {
     points_json +=
-        JsonVector(points_in_tracker[i]) + (i + 1 < points_in_tracker.size() ? ", " : "");
+        test::Json3(points_in_tracker[i]) + (i + 1 < points_in_tracker.size() ? ", " : "");
   }
   const fs::path scenario = dir_ / "scenario.json";
   std::ofstream(scenario) << R"({"tracker": {"model": "vicra", "noise_rms_mm": 0.05}, "seed": 3,
@@ -390,7 +306,7 @@ TEST_F(HmdWizard, LiveAgainstARealServerTheHeldTipCalibratesTheLeftEyeAndKeepsTh
                           << JsonPose(hmd_to_tracker) << R"(}},
       {"name": "Stylus", "rom": "8700340.rom",
        "motion": {"type": "touch_points", "points_mm": [)"
-                          << points_json << R"(], "tip_mm": )" << JsonVector(tip_in_stylus)
+                          << points_json << R"(], "tip_mm": )" << test::Json3(tip_in_stylus)
                           << R"(, "pose": )" << JsonPose(Rigid3(stylus_rotation)) << R"(,
                   "move_s": )"
                           << kMove << R"(, "dwell_s": )" << kDwell << R"(},
@@ -423,38 +339,27 @@ TEST_F(HmdWizard, LiveAgainstARealServerTheHeldTipCalibratesTheLeftEyeAndKeepsTh
   previous.Set(old_left);
   previous.Set(old_right);
   SaveSpaamEyes(out, previous);
-  const std::string previous_text = ReadText(out);
+  const std::string previous_text = ReadFile(out);
 
-  // The wizard first (it keeps trying to connect), then the server, so no alignment is missed.
-  const int server_port = FreePort();
-  Child wizard(
-      {kBin + "ostnav-calibrate", "hmd", "--server", "127.0.0.1:" + std::to_string(server_port),
-       "--eye", "left", "--alignments", std::to_string(kAlignments), "--depths-mm", "250,380,500",
-       "--hold-s", "0.5", "--headless", "--timeout-s", "60", "--out", out.string()},
-      dir_ / "wizard.out", dir_ / "wizard.err");
-  ASSERT_TRUE(wizard.started());
-  Child server({kBin + "ostnav-server", "--config", config.string(), "--port",
-                std::to_string(server_port), "--duration", "90"},
-               dir_ / "server.out", dir_ / "server.err");
-  ASSERT_TRUE(server.started());
-  // Bounded: the wizard gives up by itself after 60 s; a server that dies ends the wait early.
-  std::optional<int> wizard_exit;
-  for (int i = 0; i < 160 && !wizard_exit; ++i) {
-    wizard_exit = wizard.Wait(0.5);
-    if (!wizard_exit && server.Wait(0)) break;
-  }
-  server.Terminate();
-  server.Wait(10);
-  const std::string wizard_out = ReadText(dir_ / "wizard.out");
-  ASSERT_EQ(wizard_exit, 0) << wizard_out << ReadText(dir_ / "wizard.err")
-                            << ReadText(dir_ / "server.out") << ReadText(dir_ / "server.err");
+  // The server first (its simulator starts the scenario clock: the stylus stays hidden for the
+  // lead-in), then the wizard, run to its end; it gives up by itself after 60 s.
+  test::ServerProcess server;
+  ASSERT_TRUE(server.Start(config, dir_)) << server.Log();
+  const test::ProgramOutcome wizard = RunProgram(
+      "ostnav-calibrate hmd --server 127.0.0.1:" + std::to_string(server.port()) +
+          " --eye left --alignments " + std::to_string(kAlignments) +
+          " --depths-mm 250,380,500 --hold-s 0.5 --headless --timeout-s 60 --out " + out.string(),
+      dir_ / "wizard", 90);
+  server.Stop();
+  const std::string& wizard_out = wizard.out;
+  ASSERT_EQ(wizard.exit_code, 0) << wizard_out << wizard.err << server.Log();
   EXPECT_NE(wizard_out.find("8/8 taken (held still 0.5 s)"), std::string::npos) << wizard_out;
 
   const SpaamEyes saved = LoadSpaamEyes(out);
   ASSERT_TRUE(saved.left && saved.right);
   EXPECT_EQ(saved.right->matrix, old_right.matrix);  // the right eye is kept
   EXPECT_EQ(saved.left->alignments, kAlignments);
-  EXPECT_EQ(ReadText(dir_ / "hmd-eyes.json.1"), previous_text);  // the previous version kept
+  EXPECT_EQ(ReadFile(dir_ / "hmd-eyes.json.1"), previous_text);  // the previous version kept
   const std::vector<double> errors = OverlayErrorsMm(saved.left->matrix, truth, kWidth, kHeight);
   std::printf(
       "live SPAAM (8 hands-free alignments through ostnav-server, Vicra noise 0.05 mm): "
