@@ -36,18 +36,19 @@ Eigen::Matrix<double, D + 1, D + 1> NormalisingTransform(
 }
 
 // Smallest over largest singular value of the centred points: 0 for points in a plane (3D) or on
-// a line (2D), 1 for an even spread.
+// a line (2D), 1 for an even spread. Computed from the D x D scatter matrix (its singular values
+// are the squares of the centred points'), because an SVD of the tall N x D matrix costs more
+// than a minute of compile time in Eigen 3.4 and gives the same ratio here.
 template <int D>
 double SpreadRatio(const std::vector<Eigen::Matrix<double, D, 1>>& points) {
   Eigen::Matrix<double, D, 1> centroid = Eigen::Matrix<double, D, 1>::Zero();
   for (const auto& p : points) centroid += p;
   centroid /= static_cast<double>(points.size());
-  Eigen::Matrix<double, Eigen::Dynamic, D> centred(points.size(), D);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    centred.row(i) = (points[i] - centroid).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, D>> svd(centred);
+  Eigen::Matrix<double, D, D> scatter = Eigen::Matrix<double, D, D>::Zero();
+  for (const auto& p : points) scatter += (p - centroid) * (p - centroid).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, D, D>> svd(scatter);
   const auto& s = svd.singularValues();
-  return s(0) > 0 ? s(D - 1) / s(0) : 0.0;
+  return s(0) > 0 ? std::sqrt(std::max(0.0, s(D - 1)) / s(0)) : 0.0;
 }
 
 // Scales G so that |row 3 (first three entries)| = 1 and the first point is in front (w > 0);

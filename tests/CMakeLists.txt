@@ -2,6 +2,13 @@
 # ctest runs every test case on its own (gtest_discover_tests), so `ctest -j2` spreads them.
 include(GoogleTest)
 
+# Test code is compiled at -O1 in Release: the code under test (the libraries) keeps -O3, while
+# the test files, most of whose compile time goes to GoogleTest and Eigen templates, build about
+# 20 % faster (CI time). The last -O on the command line wins, and target options come last.
+function(ostnav_test_optimisation target)
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+endfunction()
+
 function(ostnav_layer_tests layer)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
   if(NOT sources)
@@ -10,6 +17,7 @@ function(ostnav_layer_tests layer)
   add_executable(${layer}_tests ${sources})
   target_link_libraries(${layer}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main
     GTest::gmock Threads::Threads)
+  ostnav_test_optimisation(${layer}_tests)
   target_compile_definitions(${layer}_tests PRIVATE
     OSTNAV_SHARED_DIR="${OSTNAV_SHARED_DIR}"
     OSTNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -112,6 +120,7 @@ endif()
 if(TARGET ostnav-calibrate AND TARGET ostnav-sim-record AND TARGET ostnav_test_support)
   # ostnav-server as a child process and programs run to their end (tests/support/).
   add_library(ostnav_test_processes support/live_processes.cc support/scenario_json.cc)
+  ostnav_test_optimisation(ostnav_test_processes)
   target_include_directories(ostnav_test_processes PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(ostnav_test_processes PUBLIC ostnav_core)
   target_compile_definitions(ostnav_test_processes PRIVATE
@@ -145,6 +154,7 @@ endif()
 # Its own executable so its tests run alone: the demo uses the fixed ports of configs/demo.json.
 if(TARGET ostnav-server AND TARGET ostnav-sim AND TARGET ostnav-verify)
   add_executable(demo_tests tools/demo/demo_test.cc)
+  ostnav_test_optimisation(demo_tests)
   target_link_libraries(demo_tests PRIVATE nlohmann_json::nlohmann_json GTest::gtest
     GTest::gtest_main Threads::Threads)
   # The live session's results against the scenario's truth, and the HMD snapshot's pixels.
