@@ -394,6 +394,48 @@ TEST_F(CaptureTest, LandmarksCaptureFindsEachDivotHandsFree) {
   EXPECT_FALSE(handler_->has_pending_result());  // registration input, not a calibration
 }
 
+// LandmarkRule="filtered" puts calibration/landmark_detector.h's filtered rule in force: its
+// 1.2 s window finds each divot of a 2 s dwell, and none of a 1.1 s dwell (with PLUS's 1 s
+// rule the same 1.1 s dwells give a landmark: measured).
+// A rule other than plus|filtered, or one on a capture that is not of landmarks, is refused.
+TEST_F(CaptureTest, LandmarkRuleFilteredIsInForceAndABadRuleIsRefused) {
+  repository_.SetStatic("StylusTipToStylus", calibration::TipToToolFromPivot(kTipInStylus));
+  const CommandReply bad = Command(
+      R"(<Command Name="StartCapture" Kind="landmarks" Tool="Stylus" LandmarkRule="mean"/>)");
+  EXPECT_FALSE(bad.result);
+  EXPECT_NE(bad.message.find("LandmarkRule"), std::string::npos) << bad.message;
+  EXPECT_NE(bad.message.find("'mean'"), std::string::npos) << bad.message;
+  const CommandReply not_landmarks = Command(
+      R"(<Command Name="StartCapture" Kind="points" Tool="StylusTip" LandmarkRule="filtered"/>)");
+  EXPECT_FALSE(not_landmarks.result);
+  EXPECT_NE(not_landmarks.message.find("a landmarks capture only"), std::string::npos)
+      << not_landmarks.message;
+  EXPECT_FALSE(handler_->capture_running());
+
+  const std::vector<Eigen::Vector3d> divots = {{20, 30, 110}, {70, 35, 100}, {40, 90, 130}};
+  ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="landmarks" Tool="Stylus" Poses="3" )"
+                      R"(LandmarkRule="filtered"/>)")
+                  .result);
+  const RockInDivots short_dwells(divots, Central().linear(), 1.1, 1.0);
+  Drive(short_dwells, 60, 9);  // 3 s: the first two divots, 1.1 s each
+  EXPECT_EQ(Command(R"(<Command Name="GetCaptureProgress"/>)").Field("Taken"), "0");
+  Command(R"(<Command Name="StopCapture"/>)");
+
+  ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="landmarks" Tool="Stylus" Poses="3" )"
+                      R"(LandmarkRule="filtered"/>)")
+                  .result);
+  start_s_ = time_s_;  // the motion starts again at the first divot
+  const RockInDivots touching(divots, Central().linear(), 2.0, 1.0);
+  Drive(touching, 210, 10);  // 10.5 s: all three divots
+  const CommandReply stop = Command(R"(<Command Name="StopCapture"/>)");
+  ASSERT_TRUE(stop.result) << stop.message;
+  const std::vector<Eigen::Vector3d> found = ParsePoints(stop.Field("Landmarks"));
+  ASSERT_EQ(found.size(), 3u) << stop.Field("Landmarks");
+  for (std::size_t i = 0; i < divots.size(); ++i) {
+    EXPECT_LT((found[i] - divots[i]).norm(), 0.2) << i << ": " << found[i].transpose();
+  }
+}
+
 TEST_F(CaptureTest, SurfaceCaptureTakesAPointPerSpacingTravelled) {
   repository_.SetStatic("StylusTipToStylus", calibration::TipToToolFromPivot(kTipInStylus));
   ASSERT_TRUE(Command(R"(<Command Name="StartCapture" Kind="surface" Tool="StylusTip" )"
