@@ -276,14 +276,27 @@ TEST_F(LiveWizard, RejectedPivotLeavesThePreviousCalibrationInForce) {
   const std::string previous_text = ReadFile(TipFile());
   StartServer(PivotMotion());
 
-  const Outcome rejected = Wizard("pivot", "--poses 40 --no");
+  // Both runs start on the scenario's clock as the demo's wizards do (scenario time = a pose's
+  // measurement time less scenario zero): the first waits for the stream to reach 2 s after now,
+  // the second is told its phase began 1000 s ago and says so.
+  const double now_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const Outcome rejected =
+      Wizard("pivot", "--poses 40 --no --scenario-zero-unix-s " + std::to_string(now_unix_s) +
+                          " --start-at-scenario-s 2");
   EXPECT_EQ(rejected.exit_code, 3) << rejected.out << rejected.err;
+  EXPECT_NE(rejected.out.find("waiting for scenario time 2.00 s"), std::string::npos)
+      << rejected.out;
+  EXPECT_NE(rejected.out.find(": starting"), std::string::npos) << rejected.out;
   EXPECT_NE(rejected.out.find("rejected: nothing is saved"), std::string::npos) << rejected.out;
   EXPECT_EQ(ReadFile(TipFile()), previous_text);
   EXPECT_FALSE(fs::exists(TipFile().string() + ".1"));
 
-  const Outcome over = Wizard("pivot", "--poses 40 --accept-rms-mm 0.001 --yes");
+  const Outcome over =
+      Wizard("pivot", "--poses 40 --accept-rms-mm 0.001 --yes --scenario-zero-unix-s " +
+                          std::to_string(now_unix_s - 1000) + " --start-at-scenario-s 1");
   EXPECT_EQ(over.exit_code, 2) << over.out << over.err;
+  EXPECT_NE(over.out.find("s past this step's start at 1.00 s"), std::string::npos) << over.out;
   EXPECT_NE(over.out.find("NOT ACCEPTABLE: RMS"), std::string::npos) << over.out;
   EXPECT_EQ(ReadFile(TipFile()), previous_text);
   EXPECT_FALSE(fs::exists(TipFile().string() + ".1"));
