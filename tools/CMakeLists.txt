@@ -28,7 +28,7 @@ ostnav_program(ostnav-calibrate calibrate_main.cc ostnav_cli ostnav_calibration 
 if(TARGET ostnav-calibrate AND TARGET ostnav_hmd_client)
   add_library(ostnav_hmd_wizard wizards/hmd_wizard.cc)
   target_link_libraries(ostnav_hmd_wizard
-    PUBLIC ostnav_calibration ostnav_hmd_client ostnav_igtl ostnav_core)
+    PUBLIC ostnav_cli ostnav_calibration ostnav_hmd_client ostnav_igtl ostnav_core)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_hmd_wizard)
   target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_HMD_WIZARD=1)
 endif()
@@ -40,7 +40,7 @@ if(TARGET ostnav-calibrate AND TARGET ostnav_server AND TARGET ostnav_igtl)
     wizards/axis_wizard.cc wizards/points_wizard.cc wizards/surface_wizard.cc
     wizards/hand_eye_wizard.cc wizards/camera_wizard.cc)
   target_link_libraries(ostnav_live_wizards
-    PUBLIC ostnav_server ostnav_igtl ostnav_registration ostnav_calibration ostnav_core)
+    PUBLIC ostnav_cli ostnav_server ostnav_igtl ostnav_registration ostnav_calibration ostnav_core)
   target_link_libraries(ostnav-calibrate PRIVATE ostnav_live_wizards)
   target_compile_definitions(ostnav-calibrate PRIVATE OSTNAV_LIVE_WIZARDS=1)
 endif()

@@ -368,7 +368,7 @@ TEST_F(CameraWizard, ViewsOutsideTenTo200AreRefused) {
         dir_, std::string("--board ") + kBoard + " --views " + views + " --yes");
     EXPECT_EQ(o.exit_code, 2) << views << ": " << o.out << o.err;
     EXPECT_NE(
-        o.err.find(std::string("--views: '") + views + "' is not a whole number from 10 to 200"),
+        o.err.find(std::string("--views: expected an integer from 10 to 200, got '") + views + "'"),
         std::string::npos)
         << o.err;
   }

@@ -12,6 +12,7 @@
 #include "hmd_client/virtual_display.h"
 #include "hmd_client/wizard_screen.h"
 #include "igtl/transform_client.h"
+#include "tools/cli/options.h"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -487,27 +488,21 @@ class Wizard {
 // ----------------------------------------------------------------------------------------------
 // Command line
 
+// The programs' number rules and messages (tools/cli), as this wizard's usage error.
 double Number(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
   try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
+    return cli::ParseNumber(option, text);
+  } catch (const cli::UsageError& error) {
+    throw HmdWizardUsageError(error.what());
   }
-  if (text.empty() || used != text.size() || !std::isfinite(value)) {
-    throw HmdWizardUsageError(option + ": '" + text + "' is not a finite number");
-  }
-  return value;
 }
 
 int Integer(const std::string& option, const std::string& text, int low, int high) {
-  const double value = Number(option, text);
-  if (value != std::floor(value) || value < low || value > high) {
-    throw HmdWizardUsageError(option + ": '" + text + "' is not a whole number in " +
-                              std::to_string(low) + ".." + std::to_string(high));
+  try {
+    return static_cast<int>(cli::ParseInteger(option, text, low, high));
+  } catch (const cli::UsageError& error) {
+    throw HmdWizardUsageError(error.what());
   }
-  return static_cast<int>(value);
 }
 
 }  // namespace

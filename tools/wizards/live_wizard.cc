@@ -5,6 +5,7 @@
 #include "core/transform_name.h"
 #include "registration/point_csv.h"
 #include "registration/triangle_mesh.h"
+#include "tools/cli/options.h"
 #include "tools/wizards/live_wizards.h"
 
 #include <unistd.h>
@@ -55,18 +56,13 @@ const char* const kLiveUsage =
 
 namespace {
 
+// The programs' number rules and messages (tools/cli), as this wizard's usage error.
 double Number(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
   try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
+    return cli::ParseNumber(option, text);
+  } catch (const cli::UsageError& error) {
+    throw WizardUsageError(error.what());
   }
-  if (text.empty() || used != text.size() || !std::isfinite(value)) {
-    throw WizardUsageError(Cat(option, ": '", text, "' is not a finite number"));
-  }
-  return value;
 }
 
 // The camera capture's range of views (the server refuses others).
@@ -74,12 +70,11 @@ constexpr int kMinCameraViews = 10;
 constexpr int kMaxCameraViews = 200;
 
 int WholeNumber(const std::string& option, const std::string& text, int low, int high) {
-  const double value = Number(option, text);
-  if (value != std::floor(value) || value < low || value > high) {
-    throw WizardUsageError(Cat(option, ": '", text, "' is not a whole number from ",
-                               std::to_string(low), " to ", std::to_string(high)));
+  try {
+    return static_cast<int>(cli::ParseInteger(option, text, low, high));
+  } catch (const cli::UsageError& error) {
+    throw WizardUsageError(error.what());
   }
-  return static_cast<int>(value);
 }
 
 }  // namespace
@@ -241,11 +236,8 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
     if (values.count("--views")) {
       try {
         options.views = WholeNumber("--views", values["--views"], kMinCameraViews, kMaxCameraViews);
-      } catch (const WizardUsageError&) {
-        throw RefusedInput(Cat("--views: '", values["--views"], "' is not a whole number from ",
-                               std::to_string(kMinCameraViews), " to ",
-                               std::to_string(kMaxCameraViews),
-                               " (fewer views cannot be trusted)"));
+      } catch (const WizardUsageError& error) {
+        throw RefusedInput(Cat(error.what(), " (fewer views cannot be trusted)"));
       }
     }
     if (values.count("--accept-rms-px")) {

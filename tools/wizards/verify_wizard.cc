@@ -7,6 +7,7 @@
 #include "core/refused_input.h"
 #include "core/transform_repository.h"
 #include "preop/accuracy_block.h"
+#include "tools/cli/options.h"
 #include "tools/wizards/live_wizards.h"
 #include "tools/wizards/wizard_session.h"
 #include "tools/wizards/wizard_terminal.h"
@@ -73,27 +74,21 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The programs' number rules and messages (tools/cli), as this wizard's usage error.
 double Number(const std::string& option, const std::string& text) {
-  std::size_t used = 0;
-  double value = 0;
   try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
+    return cli::ParseNumber(option, text);
+  } catch (const cli::UsageError& error) {
+    throw UsageError(error.what());
   }
-  if (text.empty() || used != text.size() || !std::isfinite(value)) {
-    throw UsageError(Cat(option, ": '", text, "' is not a finite number"));
-  }
-  return value;
 }
 
 int WholeNumber(const std::string& option, const std::string& text, int low, int high) {
-  const double value = Number(option, text);
-  if (value != std::floor(value) || value < low || value > high) {
-    throw UsageError(Cat(option, " must be a whole number from ", std::to_string(low), " to ",
-                         std::to_string(high)));
+  try {
+    return static_cast<int>(cli::ParseInteger(option, text, low, high));
+  } catch (const cli::UsageError& error) {
+    throw UsageError(error.what());
   }
-  return static_cast<int>(value);
 }
 
 struct VerifyOptions {
