@@ -124,6 +124,14 @@ BENCHMARK(BM_IcpPointToPlaneTukey)
     ->Arg(0)
     ->Unit(benchmark::kMillisecond);
 
+// The coarse phase's closest points exact throughout (IcpOptions::coarse_relative_error 0).
+void BM_IcpExactCoarse(benchmark::State& state) {
+  IcpOptions options;
+  options.coarse_relative_error = 0;
+  RunIcp(state, options, 10, 10);
+}
+BENCHMARK(BM_IcpExactCoarse)->Unit(benchmark::kMillisecond);
+
 void BM_IcpPointToPlaneTukey20(benchmark::State& state) {
   RunIcp(state, IcpOptions{}, 20, 20);
 }

@@ -184,9 +184,13 @@ ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
   BuildCells(lower, upper, edge_sum / (3.0 * n));
 }
 
+size_t ClosestPointTree::CellHomeSlot(std::uint64_t key) const {
+  return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & (cell_slots_.size() - 1);
+}
+
 size_t ClosestPointTree::CellSlotOf(std::uint64_t key) const {
   const size_t mask = cell_slots_.size() - 1;
-  size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+  size_t slot = CellHomeSlot(key);
   while (cell_slots_[slot].count != 0 && cell_slots_[slot].key != key) slot = (slot + 1) & mask;
   return slot;
 }
@@ -273,17 +277,25 @@ void ClosestPointTree::BuildCells(const std::vector<Eigen::Vector3d>& lower,
   }
 }
 
-const ClosestPointTree::CellSlot* ClosestPointTree::FindCell(const Eigen::Vector3d& p,
-                                                             Eigen::Vector3d& cell_lower) const {
+bool ClosestPointTree::CellKeyOf(const Eigen::Vector3d& p, std::uint64_t& key,
+                                 Eigen::Vector3d& cell_lower) const {
   double index[3];
   for (int k = 0; k < 3; ++k) {
     // A product, not a quotient (a division takes tens of cycles): a query that rounding puts in
     // the neighbouring cube is still only answered from a list if its ball fits that cube.
     index[k] = std::floor((p[k] - cell_origin_[k]) * cell_per_mm_);
-    if (!(index[k] >= 0 && index[k] < kCellLimit)) return nullptr;
+    if (!(index[k] >= 0 && index[k] < kCellLimit)) return false;
     cell_lower[k] = cell_origin_[k] + index[k] * cell_mm_;
   }
-  const CellSlot& slot = cell_slots_[CellSlotOf(CellKey(index[0], index[1], index[2]))];
+  key = CellKey(index[0], index[1], index[2]);
+  return true;
+}
+
+const ClosestPointTree::CellSlot* ClosestPointTree::FindCell(const Eigen::Vector3d& p,
+                                                             Eigen::Vector3d& cell_lower) const {
+  std::uint64_t key = 0;
+  if (!CellKeyOf(p, key, cell_lower)) return nullptr;
+  const CellSlot& slot = cell_slots_[CellSlotOf(key)];
   return slot.count != 0 ? &slot : nullptr;
 }
 
@@ -410,7 +422,7 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, int hint_tr
                  : -1;
   double best_d2 = 0;
   Eigen::Vector3d best_point;
-  Search(query, std::numeric_limits<double>::infinity(), best, best_d2, best_point, nullptr);
+  Search(query, std::numeric_limits<double>::infinity(), 1.0, best, best_d2, best_point, nullptr);
   return Answer(best, best_d2, best_point);
 }
 
@@ -423,6 +435,22 @@ SurfacePoint ClosestPointTree::Closest(const Eigen::Vector3d& query, Neighbourho
 SurfacePoint ClosestPointTree::ClosestWithin(const Eigen::Vector3d& query, double max_distance_mm,
                                              Neighbourhood& neighbourhood,
                                              double gather_reach_mm) const {
+  return Find(query, max_distance_mm, 1.0, neighbourhood, gather_reach_mm);
+}
+
+SurfacePoint ClosestPointTree::ApproximatelyClosestWithin(const Eigen::Vector3d& query,
+                                                          double max_distance_mm,
+                                                          double relative_error,
+                                                          Neighbourhood& neighbourhood) const {
+  if (!(relative_error >= 0) || !std::isfinite(relative_error)) {
+    throw RefusedInput("closest point: the relative error must be finite and >= 0");
+  }
+  return Find(query, max_distance_mm, 1.0 / (1.0 + relative_error), neighbourhood, 0.0);
+}
+
+SurfacePoint ClosestPointTree::Find(const Eigen::Vector3d& query, double max_distance_mm,
+                                    double shrink, Neighbourhood& neighbourhood,
+                                    double gather_reach_mm) const {
   if (!query.allFinite()) throw RefusedInput("closest point: the query point is not finite");
   if (std::isnan(max_distance_mm)) {
     throw RefusedInput("closest point: the maximum distance is not a number");
@@ -457,13 +485,13 @@ SurfacePoint ClosestPointTree::ClosestWithin(const Eigen::Vector3d& query, doubl
     // little wider than needed so that rounding in the distances cannot matter.
     Gathering gathering;
     gathering.margin = 2 * gather_reach_mm + kRoundingMarginMm;
-    Search(query, max_d2, best, best_d2, best_point, &gathering);
+    Search(query, max_d2, 1.0, best, best_d2, best_point, &gathering);
     if (best < 0 || best_d2 > max_d2) return Nothing();
     neighbourhood.tree_ = this;
     neighbourhood.center_ = query;
     Gather(gathering, best, best_d2, gather_reach_mm, neighbourhood);
   } else {
-    Search(query, max_d2, best, best_d2, best_point, nullptr);
+    Search(query, max_d2, shrink, best, best_d2, best_point, nullptr);
     if (best < 0 || best_d2 > max_d2) return Nothing();
     neighbourhood.tree_ = this;
     neighbourhood.center_ = query;
@@ -490,6 +518,31 @@ void ClosestPointTree::Prefetch(const Neighbourhood& neighbourhood) const {
   }
 }
 
+void ClosestPointTree::PrefetchCell(const Eigen::Vector3d& query, int stage) const {
+  std::uint64_t key = 0;
+  Eigen::Vector3d cell_lower;
+  if (!CellKeyOf(query, key, cell_lower)) return;
+  if (stage <= 1) {
+    __builtin_prefetch(&cell_slots_[CellHomeSlot(key)]);
+    return;
+  }
+  const CellSlot& slot = cell_slots_[CellSlotOf(key)];
+  if (slot.count == 0) return;
+  const int* list = cell_triangles_.data() + slot.begin;
+  if (stage == 2) {
+    for (int k = 0; k < slot.count; k += 16) __builtin_prefetch(list + k);  // 16 per line
+    __builtin_prefetch(list + slot.count - 1);
+    return;
+  }
+  for (int k = 0; k < slot.count; ++k) {
+    __builtin_prefetch(&spheres_[static_cast<size_t>(list[k])]);
+    // The normal and the first corner: the plane test, which most triangles of a list end at.
+    const char* triangle = reinterpret_cast<const char*>(&triangles_[static_cast<size_t>(list[k])]);
+    __builtin_prefetch(triangle);
+    __builtin_prefetch(triangle + 2 * sizeof(Eigen::Vector3d) - 1);
+  }
+}
+
 double ClosestPointTree::SquaredDistance(const Eigen::Vector3d& query, int i,
                                          Eigen::Vector3d& point) const {
   const Triangle& t = triangles_[static_cast<size_t>(i)];
@@ -509,7 +562,7 @@ SurfacePoint ClosestPointTree::Answer(int best, double best_d2,
   return result;
 }
 
-void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, int& best,
+void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, double shrink, int& best,
                               double& best_d2, Eigen::Vector3d& best_point,
                               Gathering* gathering) const {
   // Until a triangle is found, the ceiling is the largest distance asked for, a little wider so
@@ -521,9 +574,17 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, int& 
   // when gathering, farther than the best so far plus the gathering margin.
   double bound = gathering != nullptr ? ceiling + gathering->margin : ceiling;
   double bound2 = bound * bound;
+  // Approximate (shrink < 1): only once the triangle found is within the limit asked for, so
+  // that one within the limit is always found if there is one.
+  const bool exact = gathering != nullptr || shrink == 1.0;
   auto tighten = [&] {
-    bound = std::sqrt(best_d2) + (gathering != nullptr ? gathering->margin : 0.0);
-    bound2 = gathering != nullptr ? bound * bound : best_d2;
+    if (exact) {
+      bound = std::sqrt(best_d2) + (gathering != nullptr ? gathering->margin : 0.0);
+      bound2 = gathering != nullptr ? bound * bound : best_d2;
+    } else {
+      bound = std::sqrt(best_d2) * (best_d2 <= max_d2 ? shrink : 1.0);
+      bound2 = bound * bound;
+    }
   };
   auto test_triangle = [&](int i) {
     // The triangle's ball first: it is read from a compact array, the triangle only if needed.

@@ -98,10 +98,27 @@ class ClosestPointTree {
   // ICP ignores points beyond its gate: an outlier 20 mm off the skin costs as much as one on it.
   SurfacePoint ClosestWithin(const Eigen::Vector3d& query, double max_distance_mm,
                              Neighbourhood& neighbourhood, double gather_reach_mm) const;
+  // For when any surface point nearly as near as the closest will do (ICP's first iterations,
+  // whose steps are millimetres): a surface point at most (1 + relative_error) times as far from
+  // `query` as the closest one, found with less searching (the search prunes at the distance found
+  // so far divided by 1 + relative_error, as nanoflann's eps). Nothing if the surface is farther
+  // than `max_distance_mm`. When `neighbourhood` certifies the query, its exact answer; otherwise
+  // it is a hint in and, when something is found, the triangle found out (no gathering).
+  // relative_error 0: ClosestWithin without gathering. Throws RefusedInput for a relative error
+  // that is negative or not finite.
+  SurfacePoint ApproximatelyClosestWithin(const Eigen::Vector3d& query, double max_distance_mm,
+                                          double relative_error,
+                                          Neighbourhood& neighbourhood) const;
 
   // Asks the memory system for the triangles of `neighbourhood` ahead of a Closest() with it (ICP
   // calls it for the next point while it answers this one): the queries wait mostly on memory.
   void Prefetch(const Neighbourhood& neighbourhood) const;
+  // The same for a query that will search from its surface cell, in three stages a few queries
+  // apart, each needing what the one before asked for: stage 1 asks for the cell's slot in the
+  // hash table, stage 2 (reads the slot) for the cell's list of triangles, stage 3 (reads both)
+  // for the balls and the first bytes of those triangles. ICP asks three, two and one queries
+  // ahead. Any point may be passed (nothing is asked for one outside the cells, or not finite).
+  void PrefetchCell(const Eigen::Vector3d& query, int stage) const;
 
   int triangle_count() const { return static_cast<int>(normals_.size()); }
 
@@ -161,9 +178,14 @@ class ClosestPointTree {
   };
   // Tree search for the nearest triangle (tree order) and its squared distance, among those
   // nearer than sqrt(max_d2) (none: best -1, best_d2 infinite); `best` in: a hint (tree order) or
-  // -1. With `gathering`, also keeps the triangles near the nearest.
-  void Search(const Eigen::Vector3d& query, double max_d2, int& best, double& best_d2,
-              Eigen::Vector3d& best_point, Gathering* gathering) const;
+  // -1. With `gathering`, also keeps the triangles near the nearest. `shrink` < 1 (without
+  // gathering): once a triangle within sqrt(max_d2) is found, prunes at its distance times shrink,
+  // so the one returned is at most 1 / shrink times as far as the nearest.
+  void Search(const Eigen::Vector3d& query, double max_d2, double shrink, int& best,
+              double& best_d2, Eigen::Vector3d& best_point, Gathering* gathering) const;
+  // ClosestWithin and ApproximatelyClosestWithin, validated.
+  SurfacePoint Find(const Eigen::Vector3d& query, double max_distance_mm, double shrink,
+                    Neighbourhood& neighbourhood, double gather_reach_mm) const;
   // Squared distance from `query` to triangle i (tree order), and the closest point on it.
   double SquaredDistance(const Eigen::Vector3d& query, int i, Eigen::Vector3d& point) const;
   // `neighbourhood` (center and tree already set) from a gathering search's triangles.
@@ -188,7 +210,10 @@ class ClosestPointTree {
                   const std::vector<Eigen::Vector3d>& upper, double mean_edge_mm);
   // The cube holding `p` and its lower corner, or nullptr if no triangle is listed there.
   const CellSlot* FindCell(const Eigen::Vector3d& p, Eigen::Vector3d& cell_lower) const;
+  // The key of the cube holding `p`; false if it is outside the keyed space (or not finite).
+  bool CellKeyOf(const Eigen::Vector3d& p, std::uint64_t& key, Eigen::Vector3d& cell_lower) const;
   size_t CellSlotOf(std::uint64_t key) const;
+  size_t CellHomeSlot(std::uint64_t key) const;  // where the probing for `key` starts
 
   static Leaf MakeLeaf(const std::vector<int>& order, int begin, int end,
                        const std::vector<Triangle>& unordered);

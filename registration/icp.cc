@@ -47,6 +47,7 @@ void CheckInput(const std::vector<Eigen::Vector3d>& points, const Rigid3& initia
   }
   if (!initial.matrix().allFinite()) throw RefusedInput("ICP: the initial pose is not finite");
   if (options.max_iterations < 1 || options.coarse_max_points < 0 ||
+      !(options.coarse_relative_error >= 0 && std::isfinite(options.coarse_relative_error)) ||
       !(options.initial_gate_mm > 0) || !(options.min_gate_mm > 0) ||
       !(options.gate_rms_multiple > 0) ||
       !(options.trim_fraction >= 0 && options.trim_fraction < 1) ||
@@ -54,9 +55,9 @@ void CheckInput(const std::vector<Eigen::Vector3d>& points, const Rigid3& initia
       !(options.translation_tolerance_mm > 0) || !(options.min_eigenvalue_ratio >= 0) ||
       !(options.min_inlier_fraction >= 0 && options.min_inlier_fraction <= 1)) {
     throw RefusedInput(
-        "ICP: invalid options (iterations >= 1, coarse points >= 0, gates and tolerances > 0, trim "
-        "fraction in "
-        "[0, 1), kernel scale >= 0, inlier fraction in [0, 1])");
+        "ICP: invalid options (iterations >= 1, coarse points >= 0, coarse relative error finite "
+        "and >= 0, gates and tolerances > 0, trim fraction in [0, 1), kernel scale >= 0, inlier "
+        "fraction in [0, 1])");
   }
   if (anchors.in_points_frame.size() != anchors.in_surface_frame.size()) {
     throw RefusedInput("ICP: " + std::to_string(anchors.in_points_frame.size()) +
@@ -344,26 +345,66 @@ constexpr double kGatherFraction = 0.3;
 constexpr double kMinGatherReachMm = 0.02;
 constexpr double kMaxGatherReachMm = 0.25;
 
+// The queries of a pass wait mostly on memory: each reads a surface cell's list and the balls
+// and triangles on it, scattered over the tree's arrays. They do not depend on each other, so
+// while answering one query the pass asks for what the next ones will read (ClosestPointTree::
+// PrefetchCell, three stages: a cell's slot three queries ahead, its list two ahead, its balls and
+// triangles one ahead; or the triangles of the neighbourhood that will answer the next one): about
+// 5 % less time per registration (bench/icp_bench.cc).
+struct Query {
+  size_t point;       // index into the points
+  Eigen::Vector3d x;  // the point moved by the current estimate
+  bool certified;     // its neighbourhood will answer it without a search
+};
+
 // `gate`: points farther from the surface are of no use to the iteration (their weight is zero),
 // so their closest points are not searched for (distance infinite); infinity at the final pose.
+// `relative_error` > 0: approximate closest points (ClosestPointTree::ApproximatelyClosestWithin),
+// never gathering.
 void FindMatches(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& order,
                  const ClosestPointTree& surface, const Rigid3& points_to_surface, bool fine,
-                 double gate, std::vector<ClosestPointTree::Neighbourhood>& neighbourhoods,
+                 double gate, double relative_error,
+                 std::vector<ClosestPointTree::Neighbourhood>& neighbourhoods,
                  std::vector<Match>& matches) {
-  const ClosestPointTree::Neighbourhood* previous = nullptr;  // of the point before in `order`
-  for (size_t k = 0; k < order.size(); ++k) {
-    const size_t i = order[k];
-    Match& match = matches[i];
-    if (!match.active) continue;
-    if (k + 1 < order.size()) surface.Prefetch(neighbourhoods[order[k + 1]]);
+  std::vector<Query> queries;
+  queries.reserve(order.size());
+  for (const size_t i : order) {
+    if (!matches[i].active) continue;
     const Eigen::Vector3d x = points_to_surface * points[i];
+    const ClosestPointTree::Neighbourhood& neighbourhood = neighbourhoods[i];
+    const double reach = neighbourhood.reach_mm();
+    queries.push_back(
+        {i, x, reach > 0 && (x - neighbourhood.center()).squaredNorm() < reach * reach});
+  }
+  const size_t n = queries.size();
+  const ClosestPointTree::Neighbourhood* previous = nullptr;  // of the point before in `order`
+  for (size_t k = 0; k < n; ++k) {
+    if (k + 3 < n && !queries[k + 3].certified) surface.PrefetchCell(queries[k + 3].x, 1);
+    if (k + 2 < n && !queries[k + 2].certified) surface.PrefetchCell(queries[k + 2].x, 2);
+    if (k + 1 < n) {
+      const Query& next = queries[k + 1];
+      if (next.certified) {
+        surface.Prefetch(neighbourhoods[next.point]);
+      } else {
+        surface.PrefetchCell(next.x, 3);
+      }
+    }
+    const size_t i = queries[k].point;
+    const Eigen::Vector3d& x = queries[k].x;
+    Match& match = matches[i];
     // A point asked for the first time starts from its spatial neighbour's triangles: a hint a
     // few millimetres away is far better than none.
     if (!match.queried && previous != nullptr) neighbourhoods[i] = *previous;
-    const double reach = fine && match.queried ? std::clamp(kGatherFraction * (x - match.x).norm(),
-                                                            kMinGatherReachMm, kMaxGatherReachMm)
-                                               : 0.0;
-    const SurfacePoint closest = surface.ClosestWithin(x, gate, neighbourhoods[i], reach);
+    SurfacePoint closest;
+    if (relative_error > 0) {
+      closest = surface.ApproximatelyClosestWithin(x, gate, relative_error, neighbourhoods[i]);
+    } else {
+      const double reach = fine && match.queried
+                               ? std::clamp(kGatherFraction * (x - match.x).norm(),
+                                            kMinGatherReachMm, kMaxGatherReachMm)
+                               : 0.0;
+      closest = surface.ClosestWithin(x, gate, neighbourhoods[i], reach);
+    }
     previous = &neighbourhoods[i];
     match.x = x;
     match.queried = true;
@@ -424,10 +465,16 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   };
   set_active(true);
   constexpr double kCoarseToleranceFactor = 10;
+  // Coarse steps over this times the coarse tolerance are large: the next closest points may be
+  // approximate (IcpOptions::coarse_relative_error).
+  constexpr double kLargeStepFactor = 10;
+  bool large_steps = true;
   CoarseAcceleration acceleration;
 
   for (int iteration = 0; iteration < options.max_iterations && !finished; ++iteration) {
-    FindMatches(points, order, surface, points_to_surface, !coarse, gate, neighbourhoods, matches);
+    const double relative_error = coarse && large_steps ? options.coarse_relative_error : 0.0;
+    FindMatches(points, order, surface, points_to_surface, !coarse, gate, relative_error,
+                neighbourhoods, matches);
     if (coarse || options.kernel == RobustKernel::kNone) {
       WeightTrimmed(matches, gate, options);
     } else {
@@ -457,6 +504,9 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
     const double factor = coarse ? kCoarseToleranceFactor : 1.0;
     const bool small = increment.rotation.norm() < factor * options.rotation_tolerance_rad &&
                        increment.translation.norm() < factor * options.translation_tolerance_mm;
+    large_steps =
+        increment.rotation.norm() > kLargeStepFactor * factor * options.rotation_tolerance_rad ||
+        increment.translation.norm() > kLargeStepFactor * factor * options.translation_tolerance_mm;
     if (coarse) {
       ++result.coarse_iterations;
       gate = std::clamp(options.gate_rms_multiple * WeightedRms(matches), options.min_gate_mm,
@@ -480,7 +530,7 @@ IcpResult RegisterPointsToSurface(const std::vector<Eigen::Vector3d>& points,
   result.points_to_surface = points_to_surface;
   set_active(false);
   FindMatches(points, order, surface, points_to_surface, true,
-              std::numeric_limits<double>::infinity(), neighbourhoods, matches);
+              std::numeric_limits<double>::infinity(), 0.0, neighbourhoods, matches);
   if (options.kernel == RobustKernel::kNone || coarse) {
     WeightTrimmed(matches, gate, options);
   } else {

@@ -44,6 +44,13 @@ struct IcpOptions {
   // The coarse phase uses at most this many of the points (evenly spaced through the input; 0:
   // all): it only has to reach the basin of the fine phase, which uses every point.
   int coarse_max_points = 150;
+  // While the coarse steps are large (the first iteration, and after any step over 10 times the
+  // coarse phase's stopping tolerance), a step of millimetres needs no exact nearest triangle: its
+  // closest points may be up to 1 + this times as far as the nearest (an approximate search,
+  // ClosestPointTree::ApproximatelyClosestWithin: 15 % less time per registration from 10 deg /
+  // 10 mm, bench/icp_bench.cc). The coarse phase's last iterations and the fine phase are exact.
+  // 0: exact throughout.
+  double coarse_relative_error = 0.5;
 
   // Fine phase, on all the points. With kNone it stays trimmed least squares (no kernel).
   RobustKernel kernel = RobustKernel::kTukey;

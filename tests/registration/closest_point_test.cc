@@ -223,6 +223,95 @@ TEST_F(ClosestPointTreeTest, BoundedSearchAgreesWithBruteForce) {
                RefusedInput);
 }
 
+// An approximate search (ICP's first coarse iterations) returns a surface point at most
+// (1 + relative error) times as far as the closest one, against brute force, near the skin and
+// far from it; within a limit it finds one whenever the surface is that near; it does settle for
+// a farther point often enough to save work; relative error 0 is the exact search.
+TEST_F(ClosestPointTreeTest, ApproximateSearchIsWithinItsRelativeError) {
+  const TriangleMesh& mesh = *mesh_;
+  const ClosestPointTree tree(mesh);
+  std::mt19937 rng(13);
+  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 600, rng);
+  std::normal_distribution<double> off(0, 1);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const double sigma = i % 2 == 0 ? 8.0 : 0.5;  // like points of a coarse start, and nearer
+    queries[i] += sigma * Eigen::Vector3d(off(rng), off(rng), off(rng));
+  }
+  std::uniform_real_distribution<double> factor(0.5, 2.0);
+  int farther = 0, found = 0, nothing = 0;
+  for (const double relative_error : {0.5, 1.0}) {
+    for (size_t i = 0; i < queries.size(); ++i) {
+      const Eigen::Vector3d& p = queries[i];
+      const double expected = BruteForceDistance(mesh, p);
+      ClosestPointTree::Neighbourhood neighbourhood;
+      const SurfacePoint any = tree.ApproximatelyClosestWithin(
+          p, std::numeric_limits<double>::infinity(), relative_error, neighbourhood);
+      ASSERT_GE(any.distance_mm, expected - 1e-9) << "query " << i;
+      ASSERT_LE(any.distance_mm, (1 + relative_error) * expected + 1e-9) << "query " << i;
+      // A real point of the triangle it names, at the distance it says.
+      ASSERT_NEAR((any.point - p).norm(), any.distance_mm, 1e-12);
+      const auto& [a, b, c] = mesh.triangles[static_cast<size_t>(any.triangle)];
+      ASSERT_LT((ClosestPointOnTriangle(p, mesh.vertices[static_cast<size_t>(a)],
+                                        mesh.vertices[static_cast<size_t>(b)],
+                                        mesh.vertices[static_cast<size_t>(c)])
+                     .point -
+                 any.point)
+                    .norm(),
+                1e-12);
+      EXPECT_LT(neighbourhood.reach_mm(), 0);  // a hint only: nothing is certified
+      farther += any.distance_mm > expected + 1e-6;
+      // Within a limit on either side of the distance.
+      const double limit = factor(rng) * expected;
+      ClosestPointTree::Neighbourhood fresh;
+      const SurfacePoint bounded = tree.ApproximatelyClosestWithin(p, limit, relative_error, fresh);
+      if (expected <= limit) {
+        ++found;
+        ASSERT_GE(bounded.triangle, 0) << "query " << i << ": nothing within " << limit;
+        ASSERT_LE(bounded.distance_mm, limit);
+        ASSERT_LE(bounded.distance_mm, (1 + relative_error) * expected + 1e-9);
+      } else {
+        ++nothing;
+        ASSERT_EQ(bounded.triangle, -1) << "query " << i;
+      }
+      // No relative error: exact.
+      ASSERT_NEAR(tree.ApproximatelyClosestWithin(p, 1e9, 0.0, fresh).distance_mm, expected, 1e-9);
+    }
+  }
+  EXPECT_GT(farther, 60);  // of 1,200 answers
+  EXPECT_GT(found, 300);
+  EXPECT_GT(nothing, 150);
+  // A neighbourhood that certifies the query gives the exact answer.
+  ClosestPointTree::Neighbourhood gathered;
+  const Eigen::Vector3d q = queries[1];
+  tree.Closest(q, gathered, 0.2);
+  ASSERT_GT(gathered.reach_mm(), 0);
+  EXPECT_NEAR(tree.ApproximatelyClosestWithin(q, 1e9, 1.0, gathered).distance_mm,
+              BruteForceDistance(mesh, q), 1e-9);
+  // Relative errors that mean nothing are refused.
+  for (const double bad : {-0.1, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    EXPECT_THROW(tree.ApproximatelyClosestWithin(q, 1e9, bad, gathered), RefusedInput) << bad;
+  }
+}
+
+// Asking for the memory of a later query changes no answer, and any point may be passed: on the
+// surface, far off it, outside the cells' space, not finite; every stage.
+TEST_F(ClosestPointTreeTest, PrefetchingChangesNoAnswer) {
+  const TriangleMesh& mesh = *mesh_;
+  const ClosestPointTree tree(mesh);
+  std::mt19937 rng(17);
+  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 50, rng);
+  queries.push_back(Eigen::Vector3d(1e12, -1e12, 0));
+  queries.push_back(Eigen::Vector3d(0, 0, 1e300));
+  queries.push_back(Eigen::Vector3d(std::nan(""), 0, 0));
+  queries.push_back(Eigen::Vector3d(0, -std::numeric_limits<double>::infinity(), 0));
+  for (const Eigen::Vector3d& p : queries) {
+    for (int stage = 0; stage <= 4; ++stage) tree.PrefetchCell(p, stage);
+  }
+  for (size_t i = 0; i + 4 < queries.size(); ++i) {
+    ASSERT_NEAR(tree.Closest(queries[i]).distance_mm, BruteForceDistance(mesh, queries[i]), 1e-9);
+  }
+}
+
 TEST(ClosestPointTreeRefusalTest, RefusesEmptyOrInvalidMeshesAndNonFiniteQueries) {
   EXPECT_THROW(ClosestPointTree(TriangleMesh{}), RefusedInput);
   TriangleMesh bad = MakeFlatSquare(10, 2);

@@ -218,6 +218,36 @@ TEST(IcpTest, CylinderIsReportedAsUnconstrained) {
       << result.message;
 }
 
+// The approximate closest points of the first coarse iterations (IcpOptions::
+// coarse_relative_error) change where the coarse phase goes, not where the registration lands:
+// from 10 deg / 10 mm and from 30 deg / 30 mm the exact and the approximate runs end within the
+// stopping tolerances of each other (0.009 deg, 0.01 mm per step; the noise floor is 0.057 deg,
+// 0.034 mm), at the same inliers. Measured: at most 0.002 deg and 0.004 mm RMS at the points apart.
+TEST(IcpTest, ApproximateCoarseSearchLandsWhereTheExactOneDoes) {
+  for (const double start : {10.0, 30.0}) {
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+      SCOPED_TRACE(::testing::Message() << start << " deg/mm, seed " << seed);
+      const Case c = MakeCase(1000, 0.25, 0.05, start, start, seed);
+      IcpOptions exact;
+      exact.coarse_relative_error = 0;
+      const IcpResult reference =
+          RegisterPointsToSurface(c.measured, Head().tree, c.initial, exact);
+      const IcpResult result = RegisterPointsToSurface(c.measured, Head().tree, c.initial);
+      ASSERT_TRUE(reference.converged) << reference.message;
+      ASSERT_TRUE(result.converged) << result.message;
+      Print("exact coarse", reference, Errors(reference, c));
+      Print("approximate coarse", result, Errors(result, c));
+      const PoseErrors apart = ErrorsOf(result.points_to_surface, reference.points_to_surface,
+                                        c.true_samples, Head().centroid);
+      std::cout << "apart: " << apart.rotation_deg << " deg, " << apart.points_rms_mm
+                << " mm RMS at the points\n";
+      EXPECT_LT(apart.rotation_deg, 0.009);
+      EXPECT_LT(apart.points_rms_mm, 0.01);
+      EXPECT_EQ(result.inliers, reference.inliers);
+    }
+  }
+}
+
 TEST(IcpTest, RefusesBadInput) {
   const ClosestPointTree& tree = Head().tree;
   const std::vector<Eigen::Vector3d> five(5, Eigen::Vector3d(0, 90, 0));
@@ -242,6 +272,14 @@ TEST(IcpTest, RefusesBadInput) {
   IcpOptions bad;
   bad.trim_fraction = 1.0;
   EXPECT_THROW(RegisterPointsToSurface(points, tree, Rigid3::Identity(), bad), RefusedInput);
+  for (const double relative_error :
+       {-0.5, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    IcpOptions approximate;
+    approximate.coarse_relative_error = relative_error;
+    EXPECT_THROW(RegisterPointsToSurface(points, tree, Rigid3::Identity(), approximate),
+                 RefusedInput)
+        << relative_error;
+  }
 
   EXPECT_THROW(ClosestPointTree(TriangleMesh{}), RefusedInput);
 }
