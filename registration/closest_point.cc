@@ -105,6 +105,9 @@ bool IsDegenerate(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eige
   return ab.cross(ac).squaredNorm() <= 1e-20 * ab.squaredNorm() * ac.squaredNorm();
 }
 
+// Cell lists are scanned in chunks of this many (their balls' distances kept on the stack).
+constexpr int kScanChunk = 64;
+
 double SquaredDistanceToBox(const Eigen::Vector3d& p, const float lower[3], const float upper[3]) {
   double d2 = 0;
   for (int k = 0; k < 3; ++k) {
@@ -586,14 +589,11 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, doubl
       bound2 = bound * bound;
     }
   };
-  auto test_triangle = [&](int i) {
-    // The triangle's ball first: it is read from a compact array, the triangle only if needed.
-    const Sphere& sphere = spheres_[static_cast<size_t>(i)];
-    const double dx = query.x() - sphere.center[0];
-    const double dy = query.y() - sphere.center[1];
-    const double dz = query.z() - sphere.center[2];
-    const double reach = sphere.radius + bound;
-    if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
+  // Triangle i, the centre of whose ball (of `radius`) is sqrt(center2) from the query.
+  auto test_beyond_ball = [&](int i, double center2, double radius) {
+    // The ball first: it is read from a compact array, the triangle only if needed.
+    const double reach = radius + bound;
+    if (center2 >= reach * reach) return;
     const Triangle& t = triangles_[static_cast<size_t>(i)];
     // The distance to the triangle's plane is a lower bound: most triangles of a leaf end here.
     const double plane = t.normal.dot(query - t.a);
@@ -608,6 +608,10 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, doubl
       tighten();
     }
   };
+  auto test_triangle = [&](int i) {
+    const Sphere& sphere = spheres_[static_cast<size_t>(i)];
+    test_beyond_ball(i, SquaredDistanceToCenter(query, sphere), sphere.radius);
+  };
   const int hint = best;
   best = -1;
   if (hint >= 0) test_triangle(hint);
@@ -616,9 +620,29 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, doubl
   // triangle that could matter was on its list.
   Eigen::Vector3d cell_lower;
   if (const CellSlot* cell = FindCell(query, cell_lower)) {
-    for (int k = cell->begin; k < cell->begin + cell->count; ++k) {
-      const int i = cell_triangles_[static_cast<size_t>(k)];
-      if (i != hint) test_triangle(i);
+    // The balls of the list first, then the triangle with the nearest ball centre: usually the
+    // nearest triangle, whose distance then rejects most of the others by their balls alone
+    // (half the exact tests; 4 % less time per ICP registration, bench/icp_bench.cc).
+    const int* list = cell_triangles_.data() + cell->begin;
+    for (int first = 0; first < cell->count; first += kScanChunk) {
+      const int n = std::min(kScanChunk, cell->count - first);
+      double center2[kScanChunk];
+      float radius[kScanChunk];
+      int nearest = 0;
+      for (int k = 0; k < n; ++k) {
+        const Sphere& sphere = spheres_[static_cast<size_t>(list[first + k])];
+        center2[k] = SquaredDistanceToCenter(query, sphere);
+        radius[k] = sphere.radius;
+        if (center2[k] < center2[nearest]) nearest = k;
+      }
+      if (list[first + nearest] != hint) {
+        test_beyond_ball(list[first + nearest], center2[nearest], radius[nearest]);
+      }
+      for (int k = 0; k < n; ++k) {
+        if (k != nearest && list[first + k] != hint) {
+          test_beyond_ball(list[first + k], center2[k], radius[k]);
+        }
+      }
     }
     const double radius = bound + kRoundingMarginMm;
     bool inside = true;

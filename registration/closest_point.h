@@ -153,6 +153,12 @@ class ClosestPointTree {
     float center[3];
     float radius;
   };
+  static double SquaredDistanceToCenter(const Eigen::Vector3d& p, const Sphere& sphere) {
+    const double dx = p.x() - sphere.center[0];
+    const double dy = p.y() - sphere.center[1];
+    const double dz = p.z() - sphere.center[2];
+    return dx * dx + dy * dy + dz * dz;
+  }
   struct Triangle {          // in tree order, so a leaf's triangles are contiguous in memory
     Eigen::Vector3d normal;  // unit, zero if degenerate: |normal.(p - a)| bounds the distance
     Eigen::Vector3d a, b, c;
