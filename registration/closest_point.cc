@@ -137,7 +137,6 @@ ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
   const int n = static_cast<int>(mesh.triangles.size());
   std::vector<Triangle> unordered(static_cast<size_t>(n));
   std::vector<Eigen::Vector3d> centroids(static_cast<size_t>(n));
-  normals_.resize(static_cast<size_t>(n));
   for (int t = 0; t < n; ++t) {
     const auto& [ia, ib, ic] = mesh.triangles[static_cast<size_t>(t)];
     Triangle& triangle = unordered[static_cast<size_t>(t)];
@@ -152,7 +151,6 @@ ClosestPointTree::ClosestPointTree(const TriangleMesh& mesh) {
             ? Eigen::Vector3d::Zero()
             : Eigen::Vector3d(
                   (triangle.b - triangle.a).cross(triangle.c - triangle.a).normalized());
-    normals_[static_cast<size_t>(t)] = triangle.normal;
   }
   std::vector<int> order(static_cast<size_t>(n));
   for (int t = 0; t < n; ++t) order[static_cast<size_t>(t)] = t;
@@ -560,7 +558,7 @@ SurfacePoint ClosestPointTree::Answer(int best, double best_d2,
   const Triangle& triangle = triangles_[static_cast<size_t>(best)];
   result.point = best_point;
   result.triangle = triangle.mesh_index;
-  result.normal = normals_[static_cast<size_t>(triangle.mesh_index)];
+  result.normal = triangle.normal;  // just read by the search, unlike a table by mesh index
   result.distance_mm = std::sqrt(best_d2);
   return result;
 }

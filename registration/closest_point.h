@@ -120,7 +120,7 @@ class ClosestPointTree {
   // ahead. Any point may be passed (nothing is asked for one outside the cells, or not finite).
   void PrefetchCell(const Eigen::Vector3d& query, int stage) const;
 
-  int triangle_count() const { return static_cast<int>(normals_.size()); }
+  int triangle_count() const { return static_cast<int>(triangles_.size()); }
 
  private:
   // A subtree: its bounding box (float, rounded outwards, so it still encloses the triangles)
@@ -233,7 +233,6 @@ class ClosestPointTree {
   std::vector<Leaf> leaves_;
   std::vector<Triangle> triangles_;       // tree order
   std::vector<int> tree_position_;        // mesh triangle index -> tree order
-  std::vector<Eigen::Vector3d> normals_;  // by mesh triangle index
   std::vector<Sphere> spheres_;           // tree order
 
   double cell_mm_ = 1;
