@@ -231,9 +231,9 @@ class ClosestPointTree {
   Child root_;
   std::vector<Node> nodes_;
   std::vector<Leaf> leaves_;
-  std::vector<Triangle> triangles_;       // tree order
-  std::vector<int> tree_position_;        // mesh triangle index -> tree order
-  std::vector<Sphere> spheres_;           // tree order
+  std::vector<Triangle> triangles_;  // tree order
+  std::vector<int> tree_position_;   // mesh triangle index -> tree order
+  std::vector<Sphere> spheres_;      // tree order
 
   double cell_mm_ = 1;
   double cell_per_mm_ = 1;  // 1 / cell_mm_
