@@ -627,11 +627,16 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, doubl
       double center2[kScanChunk];
       float radius[kScanChunk];
       int nearest = 0;
+      double nearest2 = std::numeric_limits<double>::infinity();  // in a register, not re-read
       for (int k = 0; k < n; ++k) {
         const Sphere& sphere = spheres_[static_cast<size_t>(list[first + k])];
-        center2[k] = SquaredDistanceToCenter(query, sphere);
+        const double c2 = SquaredDistanceToCenter(query, sphere);
+        center2[k] = c2;
         radius[k] = sphere.radius;
-        if (center2[k] < center2[nearest]) nearest = k;
+        if (c2 < nearest2) {
+          nearest2 = c2;
+          nearest = k;
+        }
       }
       if (list[first + nearest] != hint) {
         test_beyond_ball(list[first + nearest], center2[nearest], radius[nearest]);
