@@ -28,6 +28,23 @@
 // as float arrays and tested 8 at a time with SSE (-10 % instructions but 5-10 % slower: 19 MB
 // more to read), per-triangle plane+ball bounds for searches wider than 1 or 3 mm (0 and -0.4 %),
 // the mesh index moved out of the 104-byte triangle (+4 % instructions).
+// Measured 2026-12-13 18:25 on the idle machine (load 0.1-1; the session-5 binary and the new one
+// run alternately, 16 rounds of --benchmark_min_time=0.4): /150 median 5.53 -> 3.66 ms, faster in
+// 16 of 16 rounds; 0.054 deg / 0.029 mm unchanged, 9.06 -> 9.32 iterations. From: the coarse
+// phase's closest points approximate (up to 1.5 times the nearest distance) while its steps
+// exceed 10 times its tolerance (IcpOptions::coarse_relative_error; BM_IcpExactCoarse keeps them
+// exact: 4.41 ms against 3.77 ms in one interleaved run), each pass prefetching the surface cells
+// of the next queries (registration/icp.cc), cell lists scanned ball-nearest first (half the
+// exact triangle tests), the answer's normal taken from the triangle just tested instead of a
+// table by mesh index (one cache miss per query), the nearest ball kept in a register. Per pass
+// (an in-process harness alternating cases, not kept): first coarse pass 0.32 ms, the other coarse
+// passes 0.55 ms in all, first fine pass 0.78, the gathering pass 0.96, later passes 0.17, the
+// final pass 0.66 (of which most are the 50 outliers: a search 3-20 mm off the skin visits about
+// 92 tree nodes and 10 leaves). Tried and not kept: cubes of 1.5 or 2.5 mean edges (2-4 % slower,
+// before the prefetching), gathering neighbourhoods already in the first fine pass (3-14 % slower),
+// a cylinder bound on inner nodes of up to 256 triangles (1 %, within noise), prefetching each
+// cache line once (9 % slower: the branches cost more than the repeated requests), prefetching the
+// far child's node.
 #include "registration/closest_point.h"
 #include "registration/icp.h"
 #include "tests/support/test_surfaces.h"

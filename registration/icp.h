@@ -12,7 +12,8 @@
 //  2. fine: iteratively reweighted least squares with a robust kernel (Tukey by default) whose
 //     scale follows the residuals, which rejects outliers smoothly and reaches the noise floor.
 //     Robust kernels narrow the basin of convergence, hence only once the coarse phase converged.
-// Each iteration finds the exact closest point on the triangles (ClosestPointTree) and solves the
+// Each iteration finds the exact closest point on the triangles (ClosestPointTree; while the coarse
+// steps are still millimetres, a point at most 1.5 times as far will do) and solves the
 // linearised point-to-plane (or point-to-point) problem: 6x6 normal equations, solved with LDLT,
 // about the centroid of the points, with the rotation scaled by the points' RMS radius so that the
 // condition number compares like with like. When the surface leaves a direction unconstrained
