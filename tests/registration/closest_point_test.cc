@@ -77,6 +77,20 @@ double BruteForceDistance(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
   return best;
 }
 
+// `count` points on the surface moved off it by Gaussian noise per axis: every `far_every`-th by
+// `far_sigma_mm`, the others by `near_sigma_mm`.
+std::vector<Eigen::Vector3d> QueriesOffTheSurface(const TriangleMesh& mesh, int count,
+                                                  int far_every, double far_sigma_mm,
+                                                  double near_sigma_mm, std::mt19937& rng) {
+  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, count, rng);
+  std::normal_distribution<double> off(0, 1);
+  for (size_t i = 0; i < queries.size(); ++i) {
+    const double sigma = i % static_cast<size_t>(far_every) == 0 ? far_sigma_mm : near_sigma_mm;
+    queries[i] += sigma * Eigen::Vector3d(off(rng), off(rng), off(rng));
+  }
+  return queries;
+}
+
 TEST_F(ClosestPointTreeTest, AgreesWithBruteForceOn10000Queries) {
   const TriangleMesh& mesh = *mesh_;
   ASSERT_GT(mesh.triangles.size(), 15000u);
@@ -170,12 +184,8 @@ TEST_F(ClosestPointTreeTest, BoundedSearchAgreesWithBruteForce) {
   const TriangleMesh& mesh = *mesh_;
   const ClosestPointTree tree(mesh);
   std::mt19937 rng(11);
-  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 1000, rng);
-  std::normal_distribution<double> off(0, 1);
-  for (size_t i = 0; i < queries.size(); ++i) {
-    const double sigma = i % 4 == 0 ? 8.0 : 0.3;  // a quarter like outliers, the rest like inliers
-    queries[i] += sigma * Eigen::Vector3d(off(rng), off(rng), off(rng));
-  }
+  // A quarter like outliers, the rest like inliers.
+  const std::vector<Eigen::Vector3d> queries = QueriesOffTheSurface(mesh, 1000, 4, 8.0, 0.3, rng);
   std::uniform_real_distribution<double> factor(0.5, 1.5);
   int found = 0, nothing = 0;
   for (size_t i = 0; i < queries.size(); ++i) {
@@ -231,12 +241,8 @@ TEST_F(ClosestPointTreeTest, ApproximateSearchIsWithinItsRelativeError) {
   const TriangleMesh& mesh = *mesh_;
   const ClosestPointTree tree(mesh);
   std::mt19937 rng(13);
-  std::vector<Eigen::Vector3d> queries = SampleSurface(mesh, 600, rng);
-  std::normal_distribution<double> off(0, 1);
-  for (size_t i = 0; i < queries.size(); ++i) {
-    const double sigma = i % 2 == 0 ? 8.0 : 0.5;  // like points of a coarse start, and nearer
-    queries[i] += sigma * Eigen::Vector3d(off(rng), off(rng), off(rng));
-  }
+  // Half like the points of a coarse start, half nearer.
+  const std::vector<Eigen::Vector3d> queries = QueriesOffTheSurface(mesh, 600, 2, 8.0, 0.5, rng);
   std::uniform_real_distribution<double> factor(0.5, 2.0);
   int farther = 0, found = 0, nothing = 0;
   for (const double relative_error : {0.5, 1.0}) {
