@@ -620,7 +620,7 @@ void ClosestPointTree::Search(const Eigen::Vector3d& query, double max_d2, doubl
   if (const CellSlot* cell = FindCell(query, cell_lower)) {
     // The balls of the list first, then the triangle with the nearest ball centre: usually the
     // nearest triangle, whose distance then rejects most of the others by their balls alone
-    // (half the exact tests; 4 % less time per ICP registration, bench/icp_bench.cc).
+    // (half the exact tests; 5 % less time per ICP registration, bench/icp_bench.cc).
     const int* list = cell_triangles_.data() + cell->begin;
     for (int first = 0; first < cell->count; first += kScanChunk) {
       const int n = std::min(kScanChunk, cell->count - first);
