@@ -437,5 +437,66 @@ TEST_F(CalibrateCli, UnknownTransformsAndOptionsAreErrors) {
   EXPECT_EQ(Calibrate("--help").exit_code, 0);
 }
 
+// The live wizards' command lines are refused before any connection, naming the option and the
+// reason (exit 1 with the usage; a camera view count the calibration cannot use is refused input,
+// exit 2); --help prints the usage and exits 0. No server runs here: port 1 is never reached.
+TEST_F(CalibrateCli, LiveWizardCommandLinesAreRefusedByName) {
+  WriteFile(Path("secret.txt"), "a secret\n");
+  const std::string session = " --server 127.0.0.1:1 --secret-file " + Path("secret.txt");
+  const struct {
+    std::string arguments;
+    std::string message;
+  } refusals[] = {
+      {"live", "ostnav-calibrate live: name a wizard: pivot, axis,"},
+      {"live frobnicate" + session,
+       "name a wizard: pivot, axis, points, surface, hand-eye or "
+       "camera (not 'frobnicate')"},
+      {"live pivot --secret-file " + Path("secret.txt"),
+       "ostnav-calibrate live pivot: --server HOST:PORT is required"},
+      {"live pivot" + session + " --bogus 3", "live pivot: unknown option '--bogus'"},
+      {"live pivot" + session + " --fixed f.csv", "live pivot: unknown option '--fixed'"},
+      {"live pivot" + session + " extra", "live pivot: unexpected argument 'extra'"},
+      {"live pivot" + session + " --poses abc",
+       "--poses: expected an integer from 1 to 100000, got 'abc'"},
+      {"live pivot" + session + " --poses 5 --poses 6", "--poses is given twice"},
+      {"live axis" + session + " --yes --no", "--yes and --no contradict each other"},
+      {"live axis" + session + " --timeout-s -1", "--timeout-s must be > 0"},
+      {"live points" + session, "live points: --fixed F.csv is required"},
+      {"live points" + session + " --fixed f.csv --landmark-rule strict",
+       "--landmark-rule must be plus or filtered, not 'strict'"},
+      {"live surface" + session + " --fixed f.csv", "--surface S.stl is required"},
+      {"live surface" + session + " --fixed f.csv --surface s.stl --spacing-mm 200",
+       "--spacing-mm must be from 0 to 100"},
+      {"live hand-eye" + session + " --camera Tags", "'Tags': transform name 'Tags'"},
+      {"live hand-eye" + session + " --camera TagsToCamA --accept-rotation-deg 0",
+       "--accept-rotation-deg must be > 0"},
+      {"live pivot --server nowhere --secret-file " + Path("secret.txt"), "nowhere"},
+  };
+  for (const auto& refusal : refusals) {
+    SCOPED_TRACE(refusal.arguments);
+    const Outcome o = Calibrate(refusal.arguments);
+    EXPECT_EQ(o.exit_code, 1) << o.err;
+    EXPECT_NE(o.err.find(refusal.message), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("usage:"), std::string::npos) << o.err;
+  }
+  // A secret file that cannot be read is an error naming it (not a wrong command line).
+  const Outcome secret =
+      Calibrate("live pivot --server 127.0.0.1:1 --secret-file " + Path("missing.txt"));
+  EXPECT_EQ(secret.exit_code, 1) << secret.err;
+  EXPECT_NE(secret.err.find("missing.txt: cannot be read"), std::string::npos) << secret.err;
+  const Outcome views =
+      Calibrate("live camera" + session + " --camera CamA --board chessboard:9x6:25 --views 3");
+  EXPECT_EQ(views.exit_code, 2) << views.err;
+  EXPECT_NE(views.err.find("--views: expected an integer from 10 to 200, got '3' (fewer views "
+                           "cannot be trusted)"),
+            std::string::npos)
+      << views.err;
+  const Outcome help = Calibrate("live pivot --help");
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("ostnav-calibrate live pivot|axis|points|surface|hand-eye|camera"),
+            std::string::npos)
+      << help.out;
+}
+
 }  // namespace
 }  // namespace ostnav

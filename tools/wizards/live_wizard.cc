@@ -10,10 +10,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
-#include <map>
 #include <set>
 #include <sstream>
 
@@ -56,25 +56,153 @@ const char* const kLiveUsage =
 
 namespace {
 
-// The programs' number rules and messages (tools/cli), as this wizard's usage error.
-double Number(const std::string& option, const std::string& text) {
-  try {
-    return cli::ParseNumber(option, text);
-  } catch (const cli::UsageError& error) {
-    throw WizardUsageError(error.what());
-  }
-}
-
 // The camera capture's range of views (the server refuses others).
 constexpr int kMinCameraViews = 10;
 constexpr int kMaxCameraViews = 200;
 
-int WholeNumber(const std::string& option, const std::string& text, int low, int high) {
+// The options of one kind of live wizard (the --help text is kLiveUsage).
+cli::OptionSet LiveOptionSet(const std::string& kind) {
+  cli::OptionSet set;
+  set.Required("--server", "HOST:PORT", "the ostnav-server")
+      .Required("--secret-file", "F", "the server's shared secret")
+      .Value("--tool", "NAME", "the tool")
+      .Value("--reference", "NAME", "the reference")
+      .Value("--poses", "N", "poses to capture")
+      .Value("--timeout-s", "S", "capture timeout")
+      .Value("--scenario-zero-unix-s", "U", "a scripted session's time 0")
+      .Value("--start-at-scenario-s", "T", "the scenario time to start at")
+      .Flag("--yes", "accept")
+      .Flag("--no", "reject");
+  if (kind == "pivot") set.Value("--accept-rms-mm", "MM", "acceptance limit");
+  if (kind == "axis") set.Value("--accept-wobble-deg", "DEG", "acceptance limit");
+  if (kind == "points" || kind == "surface") {
+    set.Value("--accept-rms-mm", "MM", "acceptance limit")
+        .Required("--fixed", "F.csv", "fiducials in the image frame")
+        .Value("--targets", "T.csv", "targets for the predicted TRE")
+        .Value("--fle-mm", "MM", "fiducial localisation error")
+        .Value("--image-frame", "NAME", "the image frame")
+        .Value("--landmark-rule", "plus|filtered", "when a still tip is a landmark")
+        .Flag("--auto-match", "match the fiducials automatically");
+  }
+  if (kind == "surface") {
+    set.Required("--surface", "S.stl", "the anatomy's surface")
+        .Value("--surface-points", "N", "surface points to collect")
+        .Value("--spacing-mm", "MM", "spacing of the surface points");
+  }
+  if (kind == "hand-eye") {
+    set.Value("--tracker", "AToTracker", "the markers' transform")
+        .Required("--camera", "BToCamera", "the tags' transform")
+        .Value("--accept-rotation-deg", "DEG", "acceptance limit")
+        .Value("--accept-translation-mm", "MM", "acceptance limit");
+  }
+  if (kind == "camera") {
+    set.Required("--camera", "DEVICE", "the camera")
+        .Required("--board", "SPEC", "the calibration board")
+        .Value("--views", "N", "views to take")
+        .Value("--accept-rms-px", "PX", "acceptance limit");
+  }
+  return set;
+}
+
+// A limit or size that must be > 0 when given.
+std::optional<double> Positive(const cli::ParsedOptions& parsed, const std::string& name) {
+  const std::optional<double> value = parsed.Number(name);
+  if (value && !(*value > 0)) throw WizardUsageError(Cat(name, " must be > 0"));
+  return value;
+}
+
+LiveOptions ReadLiveOptions(const std::string& kind, const cli::ParsedOptions& parsed) {
+  LiveOptions options;
   try {
-    return static_cast<int>(cli::ParseInteger(option, text, low, high));
-  } catch (const cli::UsageError& error) {
+    ParseServerAddress(parsed.Required("--server"), &options.session.host, &options.session.port);
+  } catch (const WizardError& error) {
     throw WizardUsageError(error.what());
   }
+  options.session.secret = ReadSecretFile(parsed.Required("--secret-file"));
+  options.session.tool = parsed.Get("--tool", options.session.tool);
+  options.session.reference = parsed.Get("--reference", options.session.reference);
+  if (const auto poses = parsed.Integer("--poses", 1, 100000)) {
+    options.session.poses = static_cast<int>(*poses);
+  }
+  if (const auto timeout = Positive(parsed, "--timeout-s")) {
+    options.session.capture_timeout_s = *timeout;
+  }
+  if (parsed.Has("--scenario-zero-unix-s") != parsed.Has("--start-at-scenario-s")) {
+    throw WizardUsageError("--scenario-zero-unix-s and --start-at-scenario-s go together");
+  }
+  options.scenario_zero_unix_s = parsed.Number("--scenario-zero-unix-s");
+  options.start_at_scenario_s = parsed.Number("--start-at-scenario-s");
+  if (options.start_at_scenario_s &&
+      (*options.scenario_zero_unix_s <= 0 || *options.start_at_scenario_s < 0)) {
+    throw WizardUsageError(
+        "--scenario-zero-unix-s must be a Unix time (> 0) and --start-at-scenario-s >= 0");
+  }
+  if (parsed.Flag("--yes") && parsed.Flag("--no")) {
+    throw WizardUsageError("--yes and --no contradict each other");
+  }
+  if (parsed.Flag("--yes")) options.answer = Answer::kYes;
+  if (parsed.Flag("--no")) options.answer = Answer::kNo;
+  if (kind == "pivot" || kind == "points" || kind == "surface") {
+    options.accept_rms_mm = parsed.Number("--accept-rms-mm");
+  }
+  if (kind == "axis") options.accept_wobble_deg = parsed.Number("--accept-wobble-deg");
+  if (kind == "points" || kind == "surface") {
+    options.fixed_csv = parsed.Required("--fixed");
+    options.targets_csv = parsed.Get("--targets", "");
+    options.fle_mm = Positive(parsed, "--fle-mm");
+    options.image_frame = parsed.Get("--image-frame", options.image_frame);
+    options.auto_match = parsed.Flag("--auto-match");
+    options.landmark_rule = parsed.Get("--landmark-rule", "");
+    if (!options.landmark_rule.empty() &&
+        !calibration::LandmarkRuleFromString(options.landmark_rule)) {
+      throw WizardUsageError(
+          Cat("--landmark-rule must be plus or filtered, not '", options.landmark_rule, "'"));
+    }
+  }
+  if (kind == "surface") {
+    options.surface_mesh = parsed.Required("--surface");
+    options.surface_points =
+        static_cast<int>(parsed.Integer("--surface-points", options.surface_points, 6, 100000));
+    options.spacing_mm = parsed.Number("--spacing-mm", options.spacing_mm);
+    if (options.spacing_mm < 0 || options.spacing_mm > 100) {
+      throw WizardUsageError("--spacing-mm must be from 0 to 100");
+    }
+  }
+  if (kind == "hand-eye") {
+    options.hand_eye_camera = parsed.Required("--camera");
+    options.hand_eye_tracker = parsed.Get("--tracker", options.hand_eye_tracker);
+    for (const std::string* name : {&options.hand_eye_tracker, &options.hand_eye_camera}) {
+      try {
+        TransformName::Parse(*name);
+      } catch (const TransformNameError& error) {
+        throw WizardUsageError(Cat("'", *name, "': ", error.what()));
+      }
+    }
+    // The capture's visibility line shows both sides: the markers' frame and the tags' frame.
+    options.session.tool = TransformName::Parse(options.hand_eye_tracker).from();
+    options.session.reference = TransformName::Parse(options.hand_eye_camera).from();
+    options.accept_rotation_deg = Positive(parsed, "--accept-rotation-deg");
+    options.accept_translation_mm = Positive(parsed, "--accept-translation-mm");
+  }
+  if (kind == "camera") {
+    options.camera_device = parsed.Required("--camera");
+    options.board = parsed.Required("--board");
+    // A board or a view count the calibration cannot use is refused input (exit 2), before the
+    // technician starts moving the board.
+    try {
+      calibration::ParseBoardSpec(options.board);
+    } catch (const std::invalid_argument& error) {
+      throw RefusedInput(error.what());  // "--board TEXT: what is wrong"
+    }
+    try {
+      const auto views = parsed.Integer("--views", kMinCameraViews, kMaxCameraViews);
+      if (views) options.views = static_cast<int>(*views);
+    } catch (const cli::UsageError& error) {
+      throw RefusedInput(Cat(error.what(), " (fewer views cannot be trusted)"));
+    }
+    options.accept_rms_px = Positive(parsed, "--accept-rms-px");
+  }
+  return options;
 }
 
 }  // namespace
@@ -83,169 +211,19 @@ LiveOptions ParseLiveArguments(const std::vector<std::string>& args, std::string
   static const std::set<std::string> kinds = {"pivot",   "axis",     "points",
                                               "surface", "hand-eye", "camera"};
   if (args.empty() || kinds.count(args.front()) == 0) {
-    throw WizardUsageError("live needs a wizard: pivot, axis, points, surface, hand-eye or camera");
+    throw WizardUsageError(Cat("name a wizard: pivot, axis, points, surface, hand-eye or camera",
+                               args.empty() ? std::string() : Cat(" (not '", args.front(), "')")));
   }
   *kind = args.front();
-  const std::set<std::string> common = {"--server",
-                                        "--secret-file",
-                                        "--tool",
-                                        "--reference",
-                                        "--poses",
-                                        "--timeout-s",
-                                        "--scenario-zero-unix-s",
-                                        "--start-at-scenario-s"};
-  std::map<std::string, std::set<std::string>> specific = {
-      {"pivot", {"--accept-rms-mm"}},
-      {"axis", {"--accept-wobble-deg"}},
-      {"points",
-       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--landmark-rule"}},
-      {"surface",
-       {"--accept-rms-mm", "--fixed", "--targets", "--fle-mm", "--image-frame", "--landmark-rule",
-        "--surface", "--surface-points", "--spacing-mm"}},
-      {"hand-eye", {"--tracker", "--camera", "--accept-rotation-deg", "--accept-translation-mm"}},
-      {"camera", {"--camera", "--board", "--views", "--accept-rms-px"}}};
-  const std::set<std::string> flags = *kind == "points" || *kind == "surface"
-                                          ? std::set<std::string>{"--yes", "--no", "--auto-match"}
-                                          : std::set<std::string>{"--yes", "--no"};
-  std::map<std::string, std::string> values;
-  std::set<std::string> given_flags;
-  for (std::size_t i = 1; i < args.size(); ++i) {
-    const std::string& name = args[i];
-    if (values.count(name) != 0 || given_flags.count(name) != 0) {
-      throw WizardUsageError(Cat(name, " is given twice"));
-    }
-    if (common.count(name) != 0 || specific[*kind].count(name) != 0) {
-      if (i + 1 >= args.size()) throw WizardUsageError(Cat(name, " needs a value"));
-      values[name] = args[++i];
-    } else if (flags.count(name) != 0) {
-      given_flags.insert(name);
-    } else {
-      throw WizardUsageError(Cat("live ", *kind, ": unknown option or argument '", name, "'"));
-    }
-  }
-  auto required = [&](const std::string& name) {
-    const auto found = values.find(name);
-    if (found == values.end())
-      throw WizardUsageError(Cat("live ", *kind, ": ", name, " is required"));
-    return found->second;
-  };
-
-  LiveOptions options;
   try {
-    ParseServerAddress(required("--server"), &options.session.host, &options.session.port);
-  } catch (const WizardError& error) {
+    const cli::ParsedOptions parsed =
+        LiveOptionSet(*kind).Parse(std::vector<std::string>(args.begin() + 1, args.end()));
+    // RunLiveWizard answers --help before parsing; here it is only one more wrong word.
+    if (parsed.help()) throw WizardUsageError("--help");
+    return ReadLiveOptions(*kind, parsed);
+  } catch (const cli::UsageError& error) {
     throw WizardUsageError(error.what());
   }
-  options.session.secret = ReadSecretFile(required("--secret-file"));
-  if (values.count("--tool")) options.session.tool = values["--tool"];
-  if (values.count("--reference")) options.session.reference = values["--reference"];
-  if (values.count("--poses")) {
-    options.session.poses = WholeNumber("--poses", values["--poses"], 1, 100000);
-  }
-  if (values.count("--timeout-s")) {
-    options.session.capture_timeout_s = Number("--timeout-s", values["--timeout-s"]);
-    if (options.session.capture_timeout_s <= 0) throw WizardUsageError("--timeout-s must be > 0");
-  }
-  if (values.count("--scenario-zero-unix-s") != values.count("--start-at-scenario-s")) {
-    throw WizardUsageError("--scenario-zero-unix-s and --start-at-scenario-s go together");
-  }
-  if (values.count("--start-at-scenario-s")) {
-    options.scenario_zero_unix_s =
-        Number("--scenario-zero-unix-s", values["--scenario-zero-unix-s"]);
-    options.start_at_scenario_s = Number("--start-at-scenario-s", values["--start-at-scenario-s"]);
-    if (*options.scenario_zero_unix_s <= 0 || *options.start_at_scenario_s < 0) {
-      throw WizardUsageError(
-          "--scenario-zero-unix-s must be a Unix time (> 0) and --start-at-scenario-s >= 0");
-    }
-  }
-  if (given_flags.count("--yes") && given_flags.count("--no")) {
-    throw WizardUsageError("--yes and --no contradict each other");
-  }
-  if (given_flags.count("--yes")) options.answer = Answer::kYes;
-  if (given_flags.count("--no")) options.answer = Answer::kNo;
-  if (values.count("--accept-rms-mm")) {
-    options.accept_rms_mm = Number("--accept-rms-mm", values["--accept-rms-mm"]);
-  }
-  if (values.count("--accept-wobble-deg")) {
-    options.accept_wobble_deg = Number("--accept-wobble-deg", values["--accept-wobble-deg"]);
-  }
-  if (*kind == "points" || *kind == "surface") {
-    options.fixed_csv = required("--fixed");
-    if (values.count("--targets")) options.targets_csv = values["--targets"];
-    if (values.count("--fle-mm")) {
-      options.fle_mm = Number("--fle-mm", values["--fle-mm"]);
-      if (*options.fle_mm <= 0) throw WizardUsageError("--fle-mm must be > 0");
-    }
-    if (values.count("--image-frame")) options.image_frame = values["--image-frame"];
-    options.auto_match = given_flags.count("--auto-match") != 0;
-    if (values.count("--landmark-rule")) {
-      options.landmark_rule = values["--landmark-rule"];
-      if (!calibration::LandmarkRuleFromString(options.landmark_rule)) {
-        throw WizardUsageError(
-            Cat("--landmark-rule must be plus or filtered, not '", options.landmark_rule, "'"));
-      }
-    }
-  }
-  if (*kind == "surface") {
-    options.surface_mesh = required("--surface");
-    if (values.count("--surface-points")) {
-      options.surface_points =
-          WholeNumber("--surface-points", values["--surface-points"], 6, 100000);
-    }
-    if (values.count("--spacing-mm")) {
-      options.spacing_mm = Number("--spacing-mm", values["--spacing-mm"]);
-      if (options.spacing_mm < 0 || options.spacing_mm > 100) {
-        throw WizardUsageError("--spacing-mm must be from 0 to 100");
-      }
-    }
-  }
-  if (*kind == "hand-eye") {
-    options.hand_eye_camera = required("--camera");
-    if (values.count("--tracker")) options.hand_eye_tracker = values["--tracker"];
-    for (const std::string* name : {&options.hand_eye_tracker, &options.hand_eye_camera}) {
-      try {
-        TransformName::Parse(*name);
-      } catch (const TransformNameError& error) {
-        throw WizardUsageError(Cat("live hand-eye: '", *name, "': ", error.what()));
-      }
-    }
-    // The capture's visibility line shows both sides: the markers' frame and the tags' frame.
-    options.session.tool = TransformName::Parse(options.hand_eye_tracker).from();
-    options.session.reference = TransformName::Parse(options.hand_eye_camera).from();
-    for (const char* name : {"--accept-rotation-deg", "--accept-translation-mm"}) {
-      if (!values.count(name)) continue;
-      const double limit = Number(name, values[name]);
-      if (limit <= 0) throw WizardUsageError(Cat(name, " must be > 0"));
-      if (std::string(name) == "--accept-rotation-deg") {
-        options.accept_rotation_deg = limit;
-      } else {
-        options.accept_translation_mm = limit;
-      }
-    }
-  }
-  if (*kind == "camera") {
-    options.camera_device = required("--camera");
-    options.board = required("--board");
-    // A board or a view count the calibration cannot use is refused input (exit 2), before the
-    // technician starts moving the board.
-    try {
-      calibration::ParseBoardSpec(options.board);
-    } catch (const std::invalid_argument& error) {
-      throw RefusedInput(error.what());  // "--board TEXT: what is wrong"
-    }
-    if (values.count("--views")) {
-      try {
-        options.views = WholeNumber("--views", values["--views"], kMinCameraViews, kMaxCameraViews);
-      } catch (const WizardUsageError& error) {
-        throw RefusedInput(Cat(error.what(), " (fewer views cannot be trusted)"));
-      }
-    }
-    if (values.count("--accept-rms-px")) {
-      options.accept_rms_px = Number("--accept-rms-px", values["--accept-rms-px"]);
-      if (*options.accept_rms_px <= 0) throw WizardUsageError("--accept-rms-px must be > 0");
-    }
-  }
-  return options;
 }
 
 int Conclude(WizardTerminal& terminal, bool acceptable, const std::string& why_not,
@@ -292,6 +270,11 @@ std::string PointText(const Eigen::Vector3d& point) {
 int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::ostream& out,
                   std::ostream& err) {
   std::string kind;
+  if (std::find(args.begin(), args.end(), "--help") != args.end() ||
+      std::find(args.begin(), args.end(), "-h") != args.end()) {
+    out << "usage:\n" << kLiveUsage;
+    return 0;
+  }
   try {
     const LiveOptions options = ParseLiveArguments(args, &kind);
     // Files first: a wrong path is found before the technician starts moving the tools.
@@ -319,7 +302,9 @@ int RunLiveWizard(const std::vector<std::string>& args, std::istream& in, std::o
     if (kind == "hand-eye") return RunHandEyeWizard(session, terminal, options);
     return RunSurfaceWizard(session, terminal, options);
   } catch (const WizardUsageError& error) {
-    err << "ostnav-calibrate live: " << error.what() << "\nusage:\n" << kLiveUsage;
+    err << "ostnav-calibrate live" << (kind.empty() ? "" : " " + kind) << ": " << error.what()
+        << "\nusage:\n"
+        << kLiveUsage;
     return kError;
   } catch (const RefusedInput& error) {
     out << std::endl;

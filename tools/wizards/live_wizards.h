@@ -82,8 +82,9 @@ struct LiveOptions {
   std::optional<double> accept_rms_px;
 };
 
-// Parses the arguments after `live` (the kind first). Throws WizardUsageError, or RefusedInput
-// for a camera board or view count the calibration cannot use.
+// Parses the arguments after `live` (the kind first; the options of each kind declared with
+// tools/cli, so errors name the option). Throws WizardUsageError, or RefusedInput for a camera
+// board or view count the calibration cannot use.
 class WizardUsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
