@@ -152,38 +152,7 @@ class VerifyLive : public ::testing::Test {
   }
 
   void StartServer(const std::string& stylus_motion) {
-    WriteFile(Path("scenario.json"), R"({
-  "tracker": {"model": "vega", "frame_rate_hz": 60},
-  "seed": 5,
-  "tools": [
-    {"name": "Reference", "rom": ")" + kRoms +
-                                         R"(8700339.rom",
-     "motion": {"type": "static", "pose": )" +
-                                         JsonPose(kReferenceToTracker) + R"(}},
-    {"name": "Stylus", "rom": ")" + kRoms +
-                                         R"(8700340.rom", "motion": )" + stylus_motion + R"(}
-  ]
-})");
-    int sim_port = 0;
-    {
-      TcpListener probe(0);  // a free port for the simulator
-      sim_port = probe.port();
-    }
-    WriteFile(Path("config.json"), R"({
-  "server": {"bind_address": "127.0.0.1", "port": 18944, "control_secret": ")" +
-                                       std::string(kSecret) + R"("},
-  "devices": [{"name": "Tracker", "type": "ndi", "model": "vega", "transport": "tcp",
-               "tcp": {"host": "127.0.0.1", "port": )" +
-                                       std::to_string(sim_port) + R"(},
-               "simulate": "scenario.json"}],
-  "tools": [{"name": "Reference", "device": "Tracker", "rom": ")" +
-                                       kRoms + R"(8700339.rom"},
-            {"name": "Stylus", "device": "Tracker", "rom": ")" +
-                                       kRoms + R"(8700340.rom"}],
-  "calibrations": ["calibrations/StylusTipToStylus.json"],
-  "publish": ["StylusToTracker", "ReferenceToTracker", "StylusTipToReference"],
-  "log": {"level": "warning"}
-})");
+    test::WriteStylusRoom(dir_, kRoms, kReferenceToTracker, stylus_motion, 5, kSecret);
     // --port 0: a free port (never the fixed ones other tests use).
     ASSERT_TRUE(server_.Start(Path("config.json"), dir_, 20)) << server_.Log();
     port_ = server_.port();
