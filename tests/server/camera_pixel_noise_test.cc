@@ -12,6 +12,7 @@
 //     more than 10 %, NEES within about the same bands;
 //   - the measured value's 95 % interval holds the true value in about 95 % of seeded repeats.
 
+#include "camera_plate.h"
 #include "camera_test_support.h"
 #include "core/pose_covariance.h"
 #include "server/devices/camera/body_pose.h"
@@ -29,24 +30,12 @@ namespace ostnav {
 namespace {
 
 using camera_test::IntrinsicsOf;
+using camera_test::Nees;
+using camera_test::NoisyDetections;
+using camera_test::PlateLayout;
+using camera_test::SimBodyOf;
 using camera_test::TestCamera;
 using camera_test::TiltedPose;
-
-// A 120 mm plate with four 40 mm tags at (+-35, +-35) mm.
-TagLayout PlateLayout() {
-  TagLayout layout;
-  layout.body = "Reference";
-  int id = 10;
-  for (double x : {-35.0, 35.0})
-    for (double y : {-35.0, 35.0}) {
-      TagPlacement tag;
-      tag.id = id++;
-      tag.size_mm = 40;
-      tag.tag_to_body.translation() = Eigen::Vector3d(x, y, 0);
-      layout.tags.push_back(tag);
-    }
-  return layout;
-}
 
 // One tag of the plate as a body of its own (its frame is the tag's).
 TagLayout SingleTagLayout(const TagPlacement& tag) {
@@ -56,40 +45,6 @@ TagLayout SingleTagLayout(const TagPlacement& tag) {
   alone.tag_to_body = Rigid3::Identity();
   layout.tags.push_back(alone);
   return layout;
-}
-
-sim::SimTagBody SimBodyOf(const TagLayout& layout, const Rigid3& body_to_camera) {
-  sim::SimTagBody body;
-  body.name = layout.body;
-  for (const auto& tag : layout.tags) body.tags.push_back({tag.id, tag.size_mm, tag.tag_to_body});
-  body.body_to_camera = body_to_camera;
-  return body;
-}
-
-// Normalised estimation error squared against the truth (6 degrees of freedom).
-double Nees(const Rigid3& truth, const Rigid3& estimate, const PoseCovariance& covariance) {
-  const PoseTangent xi = Se3Log(truth * estimate.inverse());  // truth = Exp(xi) * estimate
-  return xi.dot(covariance.ldlt().solve(xi));
-}
-
-// Detections of every corner of `layout` projected through `camera` and displaced by
-// N(0, sigma_px) per coordinate: the exact noise model.
-std::vector<server::TagDetection> NoisyDetections(const sim::TagRenderer& camera,
-                                                  const TagLayout& layout,
-                                                  const Rigid3& body_to_camera, double sigma_px,
-                                                  std::mt19937_64& rng) {
-  std::normal_distribution<double> noise(0, sigma_px);
-  std::vector<server::TagDetection> detections;
-  for (const auto& tag : layout.tags) {
-    server::TagDetection d;
-    d.id = tag.id;
-    const auto corners = layout.CornersInBody(tag);
-    for (int k = 0; k < 4; ++k)
-      d.corners_px[k] =
-          camera.Project(body_to_camera * corners[k]) + Eigen::Vector2d(noise(rng), noise(rng));
-    detections.push_back(d);
-  }
-  return detections;
 }
 
 TEST(CameraPixelNoise, RecoversAKnownGaussianCornerNoiseForPlatesAndSingleTags) {
