@@ -1,6 +1,7 @@
 #include "calibration/calibration_board.h"
 
 #include "calibration/tag_corners.h"
+#include "core/split.h"
 #include "core/tag_layout.h"
 
 #include <opencv2/aruco/charuco.hpp>
@@ -20,18 +21,6 @@ namespace {
 constexpr int kMinPartialPoints = 12;
 // AprilTag corners closer than this to the image border are not used (pixels).
 constexpr double kBorderPx = 6;
-
-std::vector<std::string> Split(const std::string& text, char separator) {
-  std::vector<std::string> parts(1);
-  for (char c : text) {
-    if (c == separator) {
-      parts.emplace_back();
-    } else {
-      parts.back() += c;
-    }
-  }
-  return parts;
-}
 
 double PositiveNumber(const std::string& board, const std::string& what, const std::string& text) {
   std::size_t used = 0;

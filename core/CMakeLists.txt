@@ -2,6 +2,7 @@
 # logging. The bottom layer: it depends on no other ostnav library.
 add_library(ostnav_core
   rigid_transform.cc
+  split.cc
   pose_status.cc
   clock.cc
   logging.cc

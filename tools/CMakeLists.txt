@@ -17,7 +17,7 @@ endfunction()
 find_package(CLI11 CONFIG REQUIRED)
 add_library(ostnav_cli cli/options.cc)
 target_include_directories(ostnav_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ostnav_cli PRIVATE CLI11::CLI11)
+target_link_libraries(ostnav_cli PUBLIC ostnav_core PRIVATE CLI11::CLI11)
 
 ostnav_program(ostnav-seq seq_main.cc ostnav_cli ostnav_core nlohmann_json::nlohmann_json)
 ostnav_program(ostnav-config config_main.cc ostnav_cli ostnav_core)

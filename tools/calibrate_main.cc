@@ -24,6 +24,7 @@
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
 #include "core/sequence_file.h"
+#include "core/split.h"
 #include "core/tag_layout.h"
 #include "core/timed_pose.h"
 #include "core/transform_name.h"
@@ -664,7 +665,7 @@ int RegisterSurface(const std::vector<std::string>& args) {
 
 // "a,b,c" -> {"a", "b", "c"}.
 std::vector<std::string> SplitList(const std::string& option, const std::string& text) {
-  const std::vector<std::string> parts = ostnav::cli::Split(text, ',');
+  const std::vector<std::string> parts = ostnav::Split(text, ',');
   for (const std::string& part : parts)
     if (part.empty()) throw UsageError(option + " " + text + ": an empty item in the list");
   return parts;

@@ -10,6 +10,7 @@
 #include "core/config_reader.h"
 #include "core/refused_input.h"
 #include "core/rigid_transform.h"
+#include "core/split.h"
 #include "preop/accuracy_block.h"
 #include "preop/ct_volume.h"
 #include "preop/fiducials.h"
@@ -77,8 +78,8 @@ exit codes: 0 success; 2 refused input, the reason on stderr; 1 other errors (ba
 a file that cannot be written).
 )";
 
+using ostnav::Split;
 using ostnav::cli::ParseNumber;
-using ostnav::cli::Split;
 using ostnav::cli::UsageError;
 // A subcommand's options (tools/cli/options.h).
 using Arguments = ostnav::cli::ParsedOptions;

@@ -145,7 +145,6 @@ TEST(CliOptions, ListsAreSplitAndCounted) {
     EXPECT_EQ(std::string(e.what()), "--tip: expected 3 comma-separated numbers, got '1,2'");
   }
   EXPECT_THROW(ParseNumbers("--distortion", "0.1,,0.2"), UsageError);
-  EXPECT_EQ(Split("a,b,,c", ','), (std::vector<std::string>{"a", "b", "", "c"}));
   EXPECT_EQ(ParseInteger("--seed", "4000000000", 0, 4000000000LL), 4000000000LL);
 }
 

@@ -1,5 +1,7 @@
 #include "tools/cli/options.h"
 
+#include "core/split.h"
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
@@ -333,7 +335,7 @@ long long ParseInteger(const std::string& what, const std::string& text, long lo
 
 std::vector<double> ParseNumbers(const std::string& what, const std::string& text,
                                  std::size_t count) {
-  const std::vector<std::string> parts = Split(text, ',');
+  const std::vector<std::string> parts = ostnav::Split(text, ',');
   if (count > 0 && parts.size() != count) {
     throw UsageError(what + ": expected " + std::to_string(count) +
                      " comma-separated numbers, got '" + text + "'");
@@ -341,18 +343,6 @@ std::vector<double> ParseNumbers(const std::string& what, const std::string& tex
   std::vector<double> values;
   for (const std::string& part : parts) values.push_back(ParseNumber(what, part));
   return values;
-}
-
-std::vector<std::string> Split(const std::string& text, char separator) {
-  std::vector<std::string> parts(1);
-  for (char c : text) {
-    if (c == separator) {
-      parts.emplace_back();
-    } else {
-      parts.back() += c;
-    }
-  }
-  return parts;
 }
 
 }  // namespace ostnav::cli

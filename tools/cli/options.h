@@ -127,7 +127,6 @@ long long ParseInteger(const std::string& what, const std::string& text, long lo
 // (UsageError "--tip: expected 3 comma-separated numbers, got '1,2'").
 std::vector<double> ParseNumbers(const std::string& what, const std::string& text,
                                  std::size_t count = 0);
-// "a,b,,c" -> {"a", "b", "", "c"}; "" -> {""}.
-std::vector<std::string> Split(const std::string& text, char separator);
+// Cutting text at a separator: core/split.h (ostnav::Split).
 
 }  // namespace ostnav::cli
